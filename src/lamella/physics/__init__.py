@@ -1,0 +1,1 @@
+"""Physical terms of the film model, one module per term."""

@@ -1,0 +1,224 @@
+"""Particle state of a film: structure-of-arrays, float64, exactly what a checkpoint holds.
+
+Derived quantities (areas, the second tangent, neighbour lists, curvature) are not stored; they
+are computed from this state (``areas`` and ``tangent2`` are properties).
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from lamella._validate import as_array, require_finite
+
+if TYPE_CHECKING:
+    from lamella.boundary import Rim
+
+__all__ = ["FilmState", "ParticleFlag"]
+
+
+class ParticleFlag(enum.IntFlag):
+    """Per-particle flags, stored as bits of ``FilmState.flags`` (uint32).
+
+    In files they are written by name, never as integers.
+    """
+
+    NONE = 0
+    RIM = 1  # sits on a wire frame (held by a boundary); its position is prescribed
+    FIXED = 2  # position not integrated (obstacles, test fixtures)
+
+
+UNIT_TOLERANCE = 1e-6  # allowed deviation of |normal| and |tangent1| from 1
+
+
+@dataclass(eq=False)
+class FilmState:
+    """Particles on a film's mid-surface.
+
+    Attributes (N particles):
+        positions: (N, 3) mid-surface positions, m.
+        velocities: (N, 3) velocities, m/s.
+        normals: (N, 3) unit normals (oriented: outward for closed films).
+        tangent1: (N, 3) unit first tangent, orthogonal to the normal; the second tangent is
+            ``normal x tangent1`` (property ``tangent2``).
+        volumes: (N,) liquid volume carried by each particle, m^3 (> 0).
+        thickness: (N,) total film thickness carried by each particle (the advected thickness), m
+            (> 0). The thickness measured from the particle distribution is
+            ``PointSurface.thickness()``.
+        surfactant_amount: (N,) surfactant carried by each particle, mol (>= 0).
+        flags: (N,) uint32 bit set of ``ParticleFlag``.
+        rims: wire frames that hold the film (geometry, not particle state); used for the rim
+            compensation of the thickness.
+        spacing: the nominal particle spacing the state was sampled at, m (sqrt of the area per
+            particle), or None when unknown; then ``nominal_spacing`` estimates it.
+    """
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    normals: np.ndarray
+    tangent1: np.ndarray
+    volumes: np.ndarray
+    thickness: np.ndarray
+    surfactant_amount: np.ndarray
+    flags: np.ndarray
+    rims: tuple[Rim, ...] = field(default_factory=tuple)
+    spacing: float | None = None
+
+    def __post_init__(self) -> None:
+        self.positions = as_array("positions", self.positions, ndim=2, width=3)
+        n = self.positions.shape[0]
+        if n == 0:
+            raise ValueError("positions: empty point set (N = 0); a film needs N >= 1 particles")
+        self.velocities = as_array("velocities", self.velocities, ndim=2, width=3, count=n)
+        self.normals = as_array("normals", self.normals, ndim=2, width=3, count=n)
+        self.tangent1 = as_array("tangent1", self.tangent1, ndim=2, width=3, count=n)
+        self.volumes = as_array("volumes", self.volumes, ndim=1, count=n)
+        self.thickness = as_array("thickness", self.thickness, ndim=1, count=n)
+        self.surfactant_amount = as_array(
+            "surfactant_amount", self.surfactant_amount, ndim=1, count=n
+        )
+        flags = np.asarray(self.flags)
+        if flags.shape != (n,):
+            raise ValueError(f"flags: shape {flags.shape}, expected ({n},)")
+        if flags.size and (not np.issubdtype(flags.dtype, np.integer) or flags.min() < 0):
+            raise ValueError("flags: must be non-negative integers (bits of ParticleFlag)")
+        self.flags = np.ascontiguousarray(flags, dtype=np.uint32)
+        for name in ("positions", "velocities", "normals", "tangent1", "volumes", "thickness",
+                     "surfactant_amount"):
+            require_finite(name, getattr(self, name))
+        _require_positive("volumes", self.volumes, "m^3")
+        _require_positive("thickness", self.thickness, "m")
+        if self.surfactant_amount.min() < 0.0:
+            i = int(np.argmin(self.surfactant_amount))
+            raise ValueError(
+                f"surfactant_amount: particle {i} has {self.surfactant_amount[i]!r} mol; "
+                "allowed: >= 0"
+            )
+        _require_unit("normals", self.normals)
+        _require_unit("tangent1", self.tangent1)
+        dots = np.abs(np.einsum("ij,ij->i", self.normals, self.tangent1))
+        if dots.max() > UNIT_TOLERANCE:
+            i = int(np.argmax(dots))
+            raise ValueError(
+                f"tangent1: particle {i} is not orthogonal to its normal "
+                f"(|n.t1| = {dots[i]:.3g}); allowed: <= {UNIT_TOLERANCE}"
+            )
+        if self.spacing is not None and not (np.isfinite(self.spacing) and self.spacing > 0):
+            raise ValueError(f"spacing: {self.spacing!r}; allowed: a finite value > 0 (m) or None")
+        self.rims = tuple(self.rims)
+
+    @property
+    def count(self) -> int:
+        """Number of particles."""
+        return int(self.positions.shape[0])
+
+    @property
+    def areas(self) -> np.ndarray:
+        """Film area carried by each particle, A_i = V_i / h_i, m^2 (from the advected thickness)."""
+        return self.volumes / self.thickness
+
+    @property
+    def tangent2(self) -> np.ndarray:
+        """Second unit tangent, normal x tangent1, (N, 3)."""
+        return np.cross(self.normals, self.tangent1)
+
+    @property
+    def nominal_spacing(self) -> float:
+        """Particle spacing, m: ``spacing`` if known, else sqrt of the median area per particle."""
+        if self.spacing is not None:
+            return float(self.spacing)
+        return float(np.sqrt(np.median(self.areas)))
+
+    def has_flag(self, flag: ParticleFlag) -> np.ndarray:
+        """Boolean mask of the particles that carry ``flag``."""
+        return (self.flags & np.uint32(flag)) != 0
+
+    def copy(self) -> FilmState:
+        """A deep copy (rims are immutable and shared)."""
+        return FilmState(
+            positions=self.positions.copy(),
+            velocities=self.velocities.copy(),
+            normals=self.normals.copy(),
+            tangent1=self.tangent1.copy(),
+            volumes=self.volumes.copy(),
+            thickness=self.thickness.copy(),
+            surfactant_amount=self.surfactant_amount.copy(),
+            flags=self.flags.copy(),
+            rims=self.rims,
+            spacing=self.spacing,
+        )
+
+    @classmethod
+    def from_points(
+        cls,
+        positions: np.ndarray,
+        normals: np.ndarray,
+        volumes: np.ndarray | float,
+        thickness: np.ndarray | float,
+        *,
+        flags: np.ndarray | None = None,
+        rims: Sequence[Rim] = (),
+        spacing: float | None = None,
+    ) -> FilmState:
+        """A film at rest without surfactant from oriented points.
+
+        Args:
+            positions: (N, 3) positions, m.
+            normals: (N, 3) normals (normalised here; zero vectors are an error).
+            volumes: (N,) or scalar liquid volume per particle, m^3.
+            thickness: (N,) or scalar film thickness, m.
+            flags: optional (N,) ``ParticleFlag`` bits.
+            rims: wire frames holding the film.
+            spacing: nominal spacing, m, if known.
+        """
+        positions = as_array("positions", positions, ndim=2, width=3)
+        n = positions.shape[0]
+        normals = as_array("normals", normals, ndim=2, width=3, count=n)
+        require_finite("normals", normals)
+        norm = np.linalg.norm(normals, axis=1)
+        if n and norm.min() <= 0.0:
+            i = int(np.argmin(norm))
+            raise ValueError(f"normals: particle {i} has a zero normal; allowed: non-zero vectors")
+        normals = normals / norm[:, None]
+        return cls(
+            positions=positions,
+            velocities=np.zeros((n, 3)),
+            normals=normals,
+            tangent1=orthogonal_tangent(normals),
+            volumes=np.broadcast_to(np.asarray(volumes, dtype=np.float64), (n,)).copy(),
+            thickness=np.broadcast_to(np.asarray(thickness, dtype=np.float64), (n,)).copy(),
+            surfactant_amount=np.zeros(n),
+            flags=np.zeros(n, dtype=np.uint32) if flags is None else flags,
+            rims=tuple(rims),
+            spacing=spacing,
+        )
+
+
+def orthogonal_tangent(normals: np.ndarray) -> np.ndarray:
+    """A unit vector orthogonal to each unit normal (N, 3), continuous away from +-x."""
+    helper = np.zeros_like(normals)
+    use_x = np.abs(normals[:, 0]) < 0.9
+    helper[use_x, 0] = 1.0
+    helper[~use_x, 1] = 1.0
+    t = helper - np.einsum("ij,ij->i", helper, normals)[:, None] * normals
+    return t / np.linalg.norm(t, axis=1)[:, None]
+
+
+def _require_positive(name: str, values: np.ndarray, unit: str) -> None:
+    if values.min() <= 0.0:
+        i = int(np.argmin(values))
+        raise ValueError(f"{name}: particle {i} has {values[i]!r} {unit}; allowed: > 0")
+
+
+def _require_unit(name: str, vectors: np.ndarray) -> None:
+    err = np.abs(np.linalg.norm(vectors, axis=1) - 1.0)
+    if err.max() > UNIT_TOLERANCE:
+        i = int(np.argmax(err))
+        raise ValueError(
+            f"{name}: particle {i} has length {np.linalg.norm(vectors[i]):.6g}; "
+            f"allowed: unit vectors (within {UNIT_TOLERANCE})"
+        )
