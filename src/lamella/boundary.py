@@ -2,7 +2,7 @@
 sum for the kernel support a rim cuts off.
 
 Rim particles (``ParticleFlag.RIM``) sit on the wire and carry a full particle volume (the liquid of
-the meniscus). Every other particle j closer than the support radius to a rim gets a ghost: its
+the meniscus). Every particle j off the wire and closer than the support radius to a rim gets a ghost: its
 point reflection through the nearest rim point p, x_g = 2 p - x_j, with the volume scaled by the
 ratio of the area elements on both sides of the rim, (1 + k_g d) / (1 - k_g d), where d = |p - x_j|
 and k_g is the rim's geodesic curvature seen from the film (1/R for a disk on a ring of radius R,
@@ -25,6 +25,7 @@ from lamella._validate import as_array, positive, require_finite
 __all__ = ["CircleRim", "PolygonRim", "Rim", "mirror_ghosts"]
 
 _MIN_AREA_RATIO_DENOMINATOR = 0.1  # keeps (1 + k d)/(1 - k d) finite for tight rims
+ON_WIRE = 1e-6  # closer to a wire than this many support radii: on the wire
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,55 +90,60 @@ Rim = CircleRim | PolygonRim
 def mirror_ghosts(
     positions: np.ndarray,
     volumes: np.ndarray,
-    mirrored: np.ndarray,
     rims: tuple[Rim, ...],
     support_radius: float,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Mirror ghosts of the particles near the rims.
 
+    A particle on a wire (closer than ``ON_WIRE`` support radii) is its own mirror image and gets
+    no ghost from that wire; a particle on one edge of a polygon is still mirrored across the
+    other edges.
+
     Args:
         positions: (N, 3) particle positions, m.
         volumes: (N,) particle volumes, m^3.
-        mirrored: (N,) bool, the particles that may be mirrored (not on a wire).
         rims: the wire frames.
         support_radius: kernel support radius r_c, m; particles farther from a rim are not mirrored.
 
     Returns:
         ghost positions (G, 3), m, and ghost volumes (G,), m^3.
     """
+    on_wire = ON_WIRE * support_radius
     ghost_x: list[np.ndarray] = []
     ghost_v: list[np.ndarray] = []
+
+    def add(near: np.ndarray, centres: np.ndarray, scale: np.ndarray | float = 1.0) -> None:
+        ghost_x.append(2.0 * centres[near] - positions[near])
+        ghost_v.append(volumes[near] * scale)
+
     for rim in rims:
         if isinstance(rim, CircleRim):
             nearest, curvature = rim.nearest(positions)
             offset = nearest - positions
             distance = np.linalg.norm(offset, axis=1)
-            near = mirrored & (distance < support_radius) & (distance > 0.0)
+            near = (distance < support_radius) & (distance > on_wire)
             direction = offset[near] / distance[near, None]
             geodesic = -np.einsum("ij,ij->i", curvature[near], direction)
             kd = geodesic * distance[near]
-            ratio = (1.0 + kd) / np.maximum(1.0 - kd, _MIN_AREA_RATIO_DENOMINATOR)
-            ghost_x.append(2.0 * nearest[near] - positions[near])
-            ghost_v.append(volumes[near] * ratio)
-        else:
-            vertices = rim.vertices
-            for k in range(vertices.shape[0]):
-                a = vertices[k]
-                b = vertices[(k + 1) % vertices.shape[0]]
-                edge = b - a
-                t = ((positions - a) @ edge) / (edge @ edge)
-                foot = a + np.outer(t, edge)
-                distance = np.linalg.norm(foot - positions, axis=1)
-                near = (
-                    mirrored & (t >= 0.0) & (t <= 1.0) & (distance < support_radius)
-                    & (distance > 0.0)
-                )
-                ghost_x.append(2.0 * foot[near] - positions[near])
-                ghost_v.append(volumes[near])
-                distance = np.linalg.norm(positions - a, axis=1)
-                near = mirrored & (distance < support_radius) & (distance > 0.0)
-                ghost_x.append(2.0 * a - positions[near])
-                ghost_v.append(volumes[near])
+            add(near, nearest, (1.0 + kd) / np.maximum(1.0 - kd, _MIN_AREA_RATIO_DENOMINATOR))
+            continue
+        vertices = rim.vertices
+        count = vertices.shape[0]
+        feet, inside, line_distance = [], [], []
+        for k in range(count):
+            a, edge = vertices[k], vertices[(k + 1) % count] - vertices[k]
+            t = ((positions - a) @ edge) / (edge @ edge)
+            foot = a + np.outer(t, edge)
+            feet.append(foot)
+            inside.append((t >= 0.0) & (t <= 1.0))
+            line_distance.append(np.linalg.norm(foot - positions, axis=1))
+        for k in range(count):
+            near = inside[k] & (line_distance[k] < support_radius) & (line_distance[k] > on_wire)
+            add(near, feet[k])
+            corner = np.broadcast_to(vertices[k], positions.shape)
+            near = ((np.linalg.norm(positions - vertices[k], axis=1) < support_radius)
+                    & (line_distance[k] > on_wire) & (line_distance[k - 1] > on_wire))
+            add(near, corner)
     if not ghost_x:
         return np.zeros((0, 3)), np.zeros(0)
     return np.concatenate(ghost_x), np.concatenate(ghost_v)

@@ -37,12 +37,22 @@ from lamella._validate import positive
 from lamella.boundary import CircleRim, PolygonRim, Rim
 from lamella.state import FilmState, ParticleFlag, orthogonal_tangent
 
-__all__ = ["catenoid", "disk", "ellipsoid", "hemisphere", "sphere", "square"]
+__all__ = [
+    "CATENOID_MAX_ASPECT",
+    "catenoid",
+    "catenoid_parameter",
+    "disk",
+    "ellipsoid",
+    "ellipsoid_area",
+    "hemisphere",
+    "sphere",
+    "square",
+]
 
 DEFAULT_THICKNESS = 5e-7  # m
 _GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
 _RELAX_ITERATIONS = 40
-_Project = Callable[[np.ndarray], np.ndarray]
+_Map = Callable[[np.ndarray], np.ndarray]  # points (N, 3) -> points or normals (N, 3)
 
 
 def _bisect(f: Callable[[float], float], lo: float, hi: float) -> float:
@@ -65,8 +75,6 @@ _X_CRITICAL = _bisect(lambda x: x * math.tanh(x) - 1.0, 0.5, 2.0)
 CATENOID_MAX_ASPECT = 2.0 * _X_CRITICAL / math.cosh(_X_CRITICAL)  # max separation/radius ~1.3255
 
 
-# ----------------------------------------------------------------------------------- checks
-
 
 def _check(
     spacing: float, size: float, size_name: str, thickness: float, jitter: float
@@ -77,25 +85,22 @@ def _check(
         raise ValueError(f"spacing: {spacing!r} m; allowed: < {size_name} = {size!r} m")
     thickness = positive("thickness", thickness, "m")
     try:
-        jitter = float(jitter)
+        fraction = float(jitter)
     except (TypeError, ValueError):
-        jitter = math.nan
-    if not 0.0 <= jitter < 0.5:
+        fraction = math.nan
+    if not 0.0 <= fraction < 0.5:
         raise ValueError(f"jitter: {jitter!r}; allowed: 0 <= jitter < 0.5 (fraction of spacing)")
-    return spacing, thickness, jitter
+    return spacing, thickness, fraction
 
 
-# ----------------------------------------------------------------------------------- helpers
 
-
-def _jitter(points, normals, movable, jitter, spacing, seed, project: _Project) -> np.ndarray:
+def _jitter(points, normals, movable, jitter, spacing, seed, project: _Map) -> np.ndarray:
     """Tangential displacement of the movable points, uniform in a disk, projected back."""
     if jitter == 0.0:
         return points
     rng = np.random.default_rng(seed)
-    n = points.shape[0]
-    radius = jitter * spacing * np.sqrt(rng.random(n))
-    angle = 2.0 * math.pi * rng.random(n)
+    radius = jitter * spacing * np.sqrt(rng.random(points.shape[0]))
+    angle = 2.0 * math.pi * rng.random(points.shape[0])
     t1 = orthogonal_tangent(normals)
     t2 = np.cross(normals, t1)
     step = radius[:, None] * (np.cos(angle)[:, None] * t1 + np.sin(angle)[:, None] * t2)
@@ -104,8 +109,14 @@ def _jitter(points, normals, movable, jitter, spacing, seed, project: _Project) 
     return out
 
 
-def _state(points, normals, areas, thickness, flags=None, rims: tuple[Rim, ...] = ()):
+def _finish(points, areas, thickness, jitter, seed, project: _Map, normal: _Map, flags=None,
+            rims: tuple[Rim, ...] = ()) -> FilmState:
+    """Jitter the non-rim points (radius jitter * achieved spacing) and build the state."""
     n = points.shape[0]
+    flags = np.zeros(n, dtype=np.uint32) if flags is None else flags
+    spacing = float(np.sqrt(areas.sum() / n))
+    points = _jitter(points, normal(points), flags == 0, jitter, spacing, seed, project)
+    normals = normal(points)
     return FilmState(
         positions=points,
         velocities=np.zeros((n, 3)),
@@ -114,9 +125,9 @@ def _state(points, normals, areas, thickness, flags=None, rims: tuple[Rim, ...] 
         volumes=thickness * areas,
         thickness=np.full(n, thickness),
         surfactant_amount=np.zeros(n),
-        flags=np.zeros(n, dtype=np.uint32) if flags is None else flags,
+        flags=flags,
         rims=rims,
-        spacing=float(np.sqrt(areas.sum() / n)),
+        spacing=spacing,
     )
 
 
@@ -137,7 +148,15 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v, axis=1)[:, None]
 
 
-# ----------------------------------------------------------------------------------- samplers
+def _flat(p: np.ndarray) -> np.ndarray:
+    """Projection onto the plane z = 0."""
+    return np.column_stack([p[:, 0], p[:, 1], np.zeros(p.shape[0])])
+
+
+def _up(p: np.ndarray) -> np.ndarray:
+    """The normal +z of the plane z = 0."""
+    return np.tile([0.0, 0.0, 1.0], (p.shape[0], 1))
+
 
 
 def sphere(
@@ -163,12 +182,10 @@ def sphere(
     u = 1.0 - (2.0 * i + 1.0) / n
     phi = _GOLDEN_ANGLE * i
     s = np.sqrt(1.0 - u * u)
-    normals = np.column_stack([s * np.cos(phi), s * np.sin(phi), u])
+    points = c + radius * np.column_stack([s * np.cos(phi), s * np.sin(phi), u])
     areas = np.full(n, 4.0 * math.pi * radius**2 / n)
-    points = c + radius * normals
-    points = _jitter(points, normals, np.ones(n, bool), jitter, math.sqrt(areas[0]), seed,
-                     lambda p: c + radius * _unit(p - c))
-    return _state(points, _unit(points - c), areas, thickness)
+    return _finish(points, areas, thickness, jitter, seed, lambda p: c + radius * _unit(p - c),
+                   lambda p: _unit(p - c))
 
 
 def hemisphere(
@@ -204,10 +221,8 @@ def hemisphere(
         p[:, 2] = np.abs(p[:, 2])  # stay on the upper half (never needed for jitter < 0.5)
         return p
 
-    points = _jitter(points, _unit(points), flags == 0, jitter, math.sqrt(areas.mean()), seed,
-                     project)
     rim = CircleRim(center=(0.0, 0.0, 0.0), radius=radius, axis=(0.0, 0.0, 1.0))
-    return _state(points, _unit(points), areas, thickness, flags, (rim,))
+    return _finish(points, areas, thickness, jitter, seed, project, _unit, flags, (rim,))
 
 
 def disk(
@@ -234,15 +249,8 @@ def disk(
     counts = np.maximum(1, np.rint(2.0 * math.pi * k)).astype(int)
     bands = np.where(k == 0, 0.25 * math.pi * dr**2, 2.0 * math.pi * k * dr**2)
     points, areas, flags = _rings(r, np.zeros(k_max + 1), counts, bands, k == k_max)
-    normals = np.tile([0.0, 0.0, 1.0], (points.shape[0], 1))
-
-    def project(p: np.ndarray) -> np.ndarray:
-        p[:, 2] = 0.0
-        return p
-
-    points = _jitter(points, normals, flags == 0, jitter, math.sqrt(areas.mean()), seed, project)
     rim = CircleRim(center=(0.0, 0.0, 0.0), radius=radius, axis=(0.0, 0.0, 1.0))
-    return _state(points, normals, areas, thickness, flags, (rim,))
+    return _finish(points, areas, thickness, jitter, seed, _flat, _up, flags, (rim,))
 
 
 def square(
@@ -267,17 +275,10 @@ def square(
     points = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
     edge = (np.abs(points[:, 0]) == 0.5 * side) | (np.abs(points[:, 1]) == 0.5 * side)
     flags = np.where(edge, ParticleFlag.RIM, ParticleFlag.NONE).astype(np.uint32)
-    normals = np.tile([0.0, 0.0, 1.0], (points.shape[0], 1))
-
-    def project(p: np.ndarray) -> np.ndarray:
-        p[:, 2] = 0.0
-        return p
-
-    points = _jitter(points, normals, ~edge, jitter, h, seed, project)
     a = 0.5 * side
-    corners = [(-a, -a, 0.0), (a, -a, 0.0), (a, a, 0.0), (-a, a, 0.0)]
-    areas = np.full(points.shape[0], h * h)
-    return _state(points, normals, areas, thickness, flags, (PolygonRim(vertices=corners),))
+    rim = PolygonRim(vertices=[(-a, -a, 0.0), (a, -a, 0.0), (a, a, 0.0), (-a, a, 0.0)])
+    return _finish(points, np.full(points.shape[0], h * h), thickness, jitter, seed, _flat, _up,
+                   flags, (rim,))
 
 
 def catenoid_parameter(ring_radius: float, separation: float) -> float:
@@ -293,7 +294,7 @@ def catenoid_parameter(ring_radius: float, separation: float) -> float:
         )
     # x = H / (2a): cosh(x)/x decreases on (0, x_c]; the larger a is the root with x <= x_c.
     target = 2.0 * ring_radius / separation
-    x = _bisect(lambda t: math.cosh(t) / t - target, 1e-300 ** 0.5, _X_CRITICAL)
+    x = _bisect(lambda t: math.cosh(t) / t - target, 1e-150, _X_CRITICAL)
     return separation / (2.0 * x)
 
 
@@ -352,12 +353,9 @@ def catenoid(
         scale = a * np.cosh(zz / a) / rho
         return np.column_stack([p[:, 0] * scale, p[:, 1] * scale, zz])
 
-    points = _jitter(points, normal(points), flags == 0, jitter, math.sqrt(areas.mean()), seed,
-                     project)
-    axis = (0.0, 0.0, 1.0)
-    rims = (CircleRim(center=(0.0, 0.0, -half_z), radius=ring_radius, axis=axis),
-            CircleRim(center=(0.0, 0.0, half_z), radius=ring_radius, axis=axis))
-    return _state(points, normal(points), areas, thickness, flags, rims)
+    rims = tuple(CircleRim(center=(0.0, 0.0, zr), radius=ring_radius, axis=(0.0, 0.0, 1.0))
+                 for zr in (-half_z, half_z))
+    return _finish(points, areas, thickness, jitter, seed, project, normal, flags, rims)
 
 
 def ellipsoid_area(semi_axes: Sequence[float], nodes: int = 512) -> float:
@@ -483,9 +481,8 @@ def ellipsoid(
 
     points = _jitter(points, normal(points), np.ones(n, bool), jitter, math.sqrt(area / n), seed,
                      project)
-    support = 2.0 * step
-    pi, pj, diff = _pairs(points, support)
-    kernel = (1.0 - np.einsum("ij,ij->i", diff, diff) / support**2) ** 3
+    pi, pj, diff = _pairs(points, 2.0 * step)
+    kernel = (1.0 - np.einsum("ij,ij->i", diff, diff) / (2.0 * step) ** 2) ** 3
     density = 1.0 + np.bincount(pi, kernel, n) + np.bincount(pj, kernel, n)
     areas = area * (1.0 / density) / np.sum(1.0 / density)
-    return _state(points, normal(points), areas, thickness)
+    return _finish(points, areas, thickness, 0.0, seed, project, normal)

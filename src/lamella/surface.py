@@ -15,7 +15,7 @@ from lamella.kernels import KernelKind
 from lamella.neighbors import NeighborList, build_grid, query_radius, tangential_filter
 from lamella.operators import DivergenceForm, GradientForm, LaplacianForm, parse_form
 from lamella.physics.thickness import projected_density
-from lamella.state import FilmState, ParticleFlag
+from lamella.state import FilmState
 
 __all__ = ["DEFAULT_MAX_NORMAL_ANGLE", "SUPPORT_FACTOR", "PointSurface"]
 
@@ -113,8 +113,7 @@ class PointSurface:
         thickness = self._thickness_raw
         if not state.rims:
             return thickness
-        ghost_x, ghost_v = mirror_ghosts(state.positions, state.volumes,
-                                         ~state.has_flag(ParticleFlag.RIM), state.rims,
+        ghost_x, ghost_v = mirror_ghosts(state.positions, state.volumes, state.rims,
                                          self.support_radius)
         if ghost_x.shape[0] == 0:
             return thickness
