@@ -57,7 +57,9 @@ def positive(name: str, value: object, unit: str) -> float:
     try:
         number = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
-        raise ValueError(f"{name}: {value!r} is not a number; allowed: a finite value > 0 {unit}")
+        raise ValueError(
+            f"{name}: {value!r} is not a number; allowed: a finite value > 0 {unit}"
+        ) from None
     if not math.isfinite(number) or number <= 0.0:
         raise ValueError(f"{name}: {value!r}; allowed: a finite value > 0 {unit}")
     return number

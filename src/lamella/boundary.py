@@ -1,13 +1,13 @@
 """Wire frames (rims) that hold open films, and the mirror ghosts that compensate the thickness
 sum for the kernel support a rim cuts off.
 
-Rim particles (``ParticleFlag.RIM``) sit on the wire and carry a full particle volume (the liquid of
-the meniscus). Every particle j off the wire and closer than the support radius to a rim gets a ghost: its
-point reflection through the nearest rim point p, x_g = 2 p - x_j, with the volume scaled by the
-ratio of the area elements on both sides of the rim, (1 + k_g d) / (1 - k_g d), where d = |p - x_j|
-and k_g is the rim's geodesic curvature seen from the film (1/R for a disk on a ring of radius R,
-0 for a hemisphere or catenoid meeting its ring at right angles, 0 on a straight edge). Ghosts only
-enter the thickness sum; they carry no state.
+Rim particles (``ParticleFlag.RIM``) sit on the wire and carry a full particle volume (the liquid
+of the meniscus). Every particle j off the wire and closer than the support radius to a rim gets a
+ghost: its point reflection through the nearest rim point p, x_g = 2 p - x_j, with the volume
+scaled by the ratio of the area elements on both sides of the rim, (1 + k_g d) / (1 - k_g d),
+where d = |p - x_j| and k_g is the rim's geodesic curvature seen from the film (1/R for a disk on a
+ring of radius R, 0 for a hemisphere or catenoid meeting its ring at right angles, 0 on a straight
+edge). Ghosts only enter the thickness sum; they carry no state.
 
 Polygon rims mirror across every edge whose line passes within the support radius (the image
 method), and point-reflect through each vertex: exact on a lattice for convex polygons with right

@@ -6,8 +6,8 @@ symmetric eigen-solver, oriented like the previous normal. Neighbours whose prev
 from i's by more than the normal-angle limit are left out (other sheets of a folded film). A
 neighbourhood with fewer than ``MIN_FRAME_NEIGHBORS`` neighbours besides i, a collinear one
 (lambda_mid < ``COLLINEAR_RATIO`` lambda_max) or one with no distinct plane
-(lambda_min > ``PLANAR_RATIO`` lambda_mid) keeps the previous frame and is counted. The first tangent
-is the previous one projected on the new tangent plane (transported), so frames do not spin.
+(lambda_min > ``PLANAR_RATIO`` lambda_mid) keeps the previous frame and is counted. The first
+tangent is the previous one projected on the new tangent plane (transported), so frames do not spin.
 
 Height function. In i's frame the neighbours' offsets are (u, v, z); a weighted least-squares fit
 z = a u + b v + c u^2 + d u v + e v^2 (weights W(sqrt(u^2 + v^2)), coordinates scaled by r_c, a

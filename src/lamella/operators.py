@@ -24,7 +24,8 @@ measurements). The corrected forms:
   f_j - f_i = a u + b v + c u^2 + d u v + e v^2 (the height-fit machinery of ``geometry``).
 
 Where L_i does not exist (fewer than two independent neighbour directions) the corrected forms fall
-back to the uncorrected ones; where the fit fails, the fit Laplacian falls back to the corrected one.
+back to the uncorrected ones; where the fit fails, the fit Laplacian falls back to the corrected
+one.
 Fields are (N, m) arrays of m components; gradients are returned in tangent coordinates (N, m, 2).
 """
 
@@ -36,8 +37,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from lamella.geometry import CHUNK, MIN_FIT_NEIGHBORS, cholesky_in_place, cholesky_solve, \
-    fit_matrix
+from lamella.geometry import CHUNK, MIN_FIT_NEIGHBORS, cholesky_in_place, cholesky_solve, fit_matrix
 from lamella.kernels import kernel_gradient
 
 __all__ = ["DivergenceForm", "GradientForm", "LaplacianForm", "divergence", "gradient",

@@ -118,7 +118,7 @@ class FilmState:
 
     @property
     def areas(self) -> np.ndarray:
-        """Film area carried by each particle, A_i = V_i / h_i, m^2 (from the advected thickness)."""
+        """Film area of each particle, A_i = V_i / h_i, m^2 (from the advected thickness)."""
         return self.volumes / self.thickness
 
     @property

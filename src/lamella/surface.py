@@ -12,7 +12,13 @@ from lamella import geometry, operators
 from lamella._validate import as_array, positive, require_finite
 from lamella.boundary import mirror_ghosts
 from lamella.kernels import KernelKind
-from lamella.neighbors import NeighborList, build_grid, query_radius, tangential_filter
+from lamella.neighbors import (
+    NeighborList,
+    build_grid,
+    query_radius,
+    self_neighbors,
+    tangential_filter,
+)
 from lamella.operators import DivergenceForm, GradientForm, LaplacianForm, parse_form
 from lamella.physics.thickness import projected_density
 from lamella.state import FilmState
@@ -63,7 +69,7 @@ class PointSurface:
         self.max_normal_angle = float(max_normal_angle)
         self.rim_compensation = bool(rim_compensation)
         self._grid = build_grid(state.positions, self.support_radius)
-        self.candidates: NeighborList = query_radius(self._grid, state.positions)
+        self.candidates: NeighborList = self_neighbors(self._grid)
         self.normals, self.tangent1, self.tangent2, degenerate = geometry.pca_frames(
             self.candidates.offsets, self.candidates.indices, state.positions, state.normals,
             state.tangent1, self.support_radius, math.cos(self.max_normal_angle),

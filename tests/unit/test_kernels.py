@@ -67,7 +67,7 @@ def test_gradient_sum_vanishes_and_lattice_sum_near_one(kind, dim):
 
 
 def test_bad_kernel_name_is_an_error():
-    with pytest.raises(ValueError, match="kernel: 'gauss'.*wendland_c2"):
+    with pytest.raises(ValueError, match=r"kernel: 'gauss'.*wendland_c2"):
         KernelKind.parse("gauss")
     with pytest.raises(ValueError, match="dim"):
         evaluate("wendland_c2", 4, np.array([0.0]), SUPPORT)
