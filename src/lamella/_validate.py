@@ -47,7 +47,7 @@ def require_finite(name: str, array: np.ndarray) -> None:
         index = np.argwhere(bad)[0]
         where = int(index[0]) if index.size == 1 else tuple(int(k) for k in index)
         raise ValueError(
-            f"{name}: non-finite value {array[tuple(index)]!r} at index {where}; "
+            f"{name}: non-finite value {float(array[tuple(index)])!r} at index {where}; "
             "allowed: finite numbers"
         )
 
@@ -61,5 +61,5 @@ def positive(name: str, value: object, unit: str) -> float:
             f"{name}: {value!r} is not a number; allowed: a finite value > 0 {unit}"
         ) from None
     if not math.isfinite(number) or number <= 0.0:
-        raise ValueError(f"{name}: {value!r}; allowed: a finite value > 0 {unit}")
+        raise ValueError(f"{name}: {number!r}; allowed: a finite value > 0 {unit}")
     return number

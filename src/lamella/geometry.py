@@ -120,8 +120,11 @@ def pca_frames(
     degenerate = np.zeros(n, dtype=np.bool_)
     for i in prange(n):
         pnx, pny, pnz = previous_normals[i, 0], previous_normals[i, 1], previous_normals[i, 2]
+        # one pass: weighted first and second moments of the offsets from x_i (small numbers,
+        # so the centred covariance C = S2 - S1 S1^T / sw loses no precision worth having)
         sw = 0.0
         cx = cy = cz = 0.0
+        a00 = a01 = a02 = a11 = a12 = a22 = 0.0
         count = 0
         for k in range(offsets[i], offsets[i + 1]):
             j = indices[k]
@@ -140,31 +143,22 @@ def pca_frames(
             cx += w * ex
             cy += w * ey
             cz += w * ez
+            a00 += w * ex * ex
+            a01 += w * ex * ey
+            a02 += w * ex * ez
+            a11 += w * ey * ey
+            a12 += w * ey * ez
+            a22 += w * ez * ez
         nx, ny, nz = pnx, pny, pnz
         ok = count >= MIN_FRAME_NEIGHBORS
         if ok:
-            cx /= sw
-            cy /= sw
-            cz /= sw
-            a00 = a01 = a02 = a11 = a12 = a22 = 0.0
-            for k in range(offsets[i], offsets[i + 1]):
-                j = indices[k]
-                if pnx * previous_normals[j, 0] + pny * previous_normals[j, 1] + \
-                        pnz * previous_normals[j, 2] < cos_max:
-                    continue
-                ex = positions[j, 0] - positions[i, 0]
-                ey = positions[j, 1] - positions[i, 1]
-                ez = positions[j, 2] - positions[i, 2]
-                w = kernel_value(kind, 2, math.sqrt(ex * ex + ey * ey + ez * ez), support_radius)
-                ex -= cx
-                ey -= cy
-                ez -= cz
-                a00 += w * ex * ex
-                a01 += w * ex * ey
-                a02 += w * ex * ez
-                a11 += w * ey * ey
-                a12 += w * ey * ez
-                a22 += w * ez * ez
+            inv = 1.0 / sw
+            a00 -= cx * cx * inv
+            a01 -= cx * cy * inv
+            a02 -= cx * cz * inv
+            a11 -= cy * cy * inv
+            a12 -= cy * cz * inv
+            a22 -= cz * cz * inv
             lam_max, lam_mid, lam_min, vx, vy, vz = _eigen_smallest(a00, a01, a02, a11, a12, a22)
             ok = (vx * vx + vy * vy + vz * vz > 0.0 and lam_mid > COLLINEAR_RATIO * lam_max
                   and lam_min <= PLANAR_RATIO * lam_mid)

@@ -95,7 +95,7 @@ class FilmState:
         if self.surfactant_amount.min() < 0.0:
             i = int(np.argmin(self.surfactant_amount))
             raise ValueError(
-                f"surfactant_amount: particle {i} has {self.surfactant_amount[i]!r} mol; "
+                f"surfactant_amount: particle {i} has {float(self.surfactant_amount[i])!r} mol; "
                 "allowed: >= 0"
             )
         _require_unit("normals", self.normals)
@@ -211,7 +211,7 @@ def orthogonal_tangent(normals: np.ndarray) -> np.ndarray:
 def _require_positive(name: str, values: np.ndarray, unit: str) -> None:
     if values.min() <= 0.0:
         i = int(np.argmin(values))
-        raise ValueError(f"{name}: particle {i} has {values[i]!r} {unit}; allowed: > 0")
+        raise ValueError(f"{name}: particle {i} has {float(values[i])!r} {unit}; allowed: > 0")
 
 
 def _require_unit(name: str, vectors: np.ndarray) -> None:

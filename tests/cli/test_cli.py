@@ -1,0 +1,31 @@
+"""The command line: `lamella accuracy` prints the operator report; the module form works too."""
+
+import subprocess
+import sys
+
+import pytest
+
+from lamella.cli import main
+
+
+def test_accuracy_report(capsys):
+    assert main(["accuracy"]) == 0
+    out = capsys.readouterr().out
+    for quantity in ("mean curvature 2/R", "Laplacian of Y_2^0", "gradient of a linear field",
+                     "thickness h0", "divergence of a linear field"):
+        assert quantity in out
+    for surface in ("sphere R/dx=20", "sphere R/dx=80", "disk (interior)", "disk (rim)"):
+        assert surface in out
+
+
+def test_python_dash_m_and_version():
+    done = subprocess.run([sys.executable, "-m", "lamella", "--version"], capture_output=True,
+                          text=True, check=True)
+    assert done.stdout.startswith("lamella ")
+
+
+def test_unknown_command_exits_with_usage(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["fly"])
+    assert exc.value.code == 2
+    assert "invalid choice" in capsys.readouterr().err
