@@ -3,11 +3,15 @@ is allowed, so that nothing invalid reaches a Numba kernel."""
 
 from __future__ import annotations
 
+import enum
 import math
+from typing import TypeVar
 
 import numpy as np
 
-__all__ = ["as_array", "positive", "require_finite"]
+__all__ = ["as_array", "parse_enum", "positive", "require_finite"]
+
+E = TypeVar("E", bound=enum.Enum)
 
 
 def as_array(
@@ -63,3 +67,15 @@ def positive(name: str, value: object, unit: str) -> float:
     if not math.isfinite(number) or number <= 0.0:
         raise ValueError(f"{name}: {number!r}; allowed: a finite value > 0 {unit}")
     return number
+
+
+def parse_enum(enum_type: type[E], value: object, name: str) -> E:
+    """The member of ``enum_type`` whose value is ``value`` (or ``value`` itself), else a
+    ValueError naming ``name`` and listing the allowed values."""
+    if isinstance(value, enum_type):
+        return value
+    try:
+        return enum_type(value)
+    except ValueError:
+        allowed = ", ".join(repr(member.value) for member in enum_type)
+        raise ValueError(f"{name}: {value!r}; allowed: {allowed}") from None

@@ -21,6 +21,8 @@ import math
 import numpy as np
 from numba import njit
 
+from lamella._validate import parse_enum
+
 __all__ = ["KernelKind", "kernel_gradient", "kernel_sigma", "kernel_value"]
 
 
@@ -38,13 +40,7 @@ class KernelKind(enum.Enum):
     @classmethod
     def parse(cls, value: KernelKind | str) -> KernelKind:
         """A KernelKind from itself or its name, else ValueError listing the allowed names."""
-        if isinstance(value, KernelKind):
-            return value
-        try:
-            return cls(value)
-        except ValueError:
-            allowed = ", ".join(repr(k.value) for k in cls)
-            raise ValueError(f"kernel: {value!r}; allowed: {allowed}") from None
+        return parse_enum(cls, value, "kernel")
 
 
 WENDLAND_C2 = 0

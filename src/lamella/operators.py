@@ -67,17 +67,6 @@ class LaplacianForm(enum.Enum):
     BROOKSHAW = "brookshaw"
 
 
-def parse_form(enum_type: type[enum.Enum], value: object, name: str = "form") -> enum.Enum:
-    """The member of ``enum_type`` named ``value``, else ValueError listing the names."""
-    if isinstance(value, enum_type):
-        return value
-    try:
-        return enum_type(value)
-    except ValueError:
-        allowed = ", ".join(repr(m.value) for m in enum_type)
-        raise ValueError(f"{name}: {value!r}; allowed: {allowed}") from None
-
-
 _DIFFERENCE, _CORRECTED, _SYMMETRIC, _FIT, _BROOKSHAW, _PAPER = range(6)
 _CODES = {
     GradientForm.DIFFERENCE: _DIFFERENCE, GradientForm.CORRECTED: _CORRECTED,
@@ -125,33 +114,43 @@ def _renormalisation(i, offsets, indices, positions, tangent1, tangent2, areas,
     return m11 * inv, -m01 * inv, -m01 * inv, m00 * inv, True
 
 
+@njit(cache=True, inline="always")
+def _gradient_one(form, i, offsets, indices, positions, tangent1, tangent2, areas, thickness,
+                  support_radius, kind, values, out):
+    """Gradient of every component of ``values`` at particle i into ``out`` (m, 2)."""
+    m = values.shape[1]
+    out[:, :] = 0.0
+    for k in range(offsets[i], offsets[i + 1]):
+        j = indices[k]
+        if j == i:
+            continue
+        u, v, f = _pair(i, j, positions, tangent1, tangent2, support_radius, kind)
+        for c in range(m):
+            if form == _SYMMETRIC:
+                weight = areas[j] * (values[i, c] * thickness[j] / thickness[i]
+                                     + values[j, c] * thickness[i] / thickness[j])
+            else:
+                weight = areas[j] * (values[j, c] - values[i, c])
+            out[c, 0] += weight * f * u
+            out[c, 1] += weight * f * v
+    if form == _CORRECTED:
+        l00, l01, l10, l11, _ = _renormalisation(i, offsets, indices, positions, tangent1,
+                                                 tangent2, areas, support_radius, kind)
+        for c in range(m):
+            gx = out[c, 0]
+            gy = out[c, 1]
+            out[c, 0] = l00 * gx + l01 * gy
+            out[c, 1] = l10 * gx + l11 * gy
+
+
 @njit(cache=True, parallel=True)
 def _gradient(form, offsets, indices, positions, tangent1, tangent2, areas, thickness,
               support_radius, kind, values):
     n, m = values.shape
-    out = np.zeros((n, m, 2))
+    out = np.empty((n, m, 2))
     for i in prange(n):
-        for k in range(offsets[i], offsets[i + 1]):
-            j = indices[k]
-            if j == i:
-                continue
-            u, v, f = _pair(i, j, positions, tangent1, tangent2, support_radius, kind)
-            for c in range(m):
-                if form == _SYMMETRIC:
-                    weight = areas[j] * (values[i, c] * thickness[j] / thickness[i]
-                                         + values[j, c] * thickness[i] / thickness[j])
-                else:
-                    weight = areas[j] * (values[j, c] - values[i, c])
-                out[i, c, 0] += weight * f * u
-                out[i, c, 1] += weight * f * v
-        if form == _CORRECTED:
-            l00, l01, l10, l11, _ = _renormalisation(i, offsets, indices, positions, tangent1,
-                                                     tangent2, areas, support_radius, kind)
-            for c in range(m):
-                gx = out[i, c, 0]
-                gy = out[i, c, 1]
-                out[i, c, 0] = l00 * gx + l01 * gy
-                out[i, c, 1] = l10 * gx + l11 * gy
+        _gradient_one(form, i, offsets, indices, positions, tangent1, tangent2, areas, thickness,
+                      support_radius, kind, values, out[i])
     return out
 
 
@@ -190,23 +189,9 @@ def _divergence(form, offsets, indices, positions, tangent1, tangent2, areas, su
 def _laplacian_corrected(i, offsets, indices, positions, tangent1, tangent2, areas,
                          support_radius, kind, values, out, gradient):
     m = values.shape[1]
-    gradient[:, :] = 0.0
-    for k in range(offsets[i], offsets[i + 1]):
-        j = indices[k]
-        if j == i:
-            continue
-        u, v, f = _pair(i, j, positions, tangent1, tangent2, support_radius, kind)
-        for c in range(m):
-            weight = areas[j] * (values[j, c] - values[i, c]) * f
-            gradient[c, 0] += weight * u
-            gradient[c, 1] += weight * v
-    l00, l01, l10, l11, _ = _renormalisation(i, offsets, indices, positions, tangent1, tangent2,
-                                             areas, support_radius, kind)
-    for c in range(m):
-        gx = gradient[c, 0]
-        gy = gradient[c, 1]
-        gradient[c, 0] = l00 * gx + l01 * gy
-        gradient[c, 1] = l10 * gx + l11 * gy
+    # the corrected form does not read the thickness argument: areas stand in for it
+    _gradient_one(_CORRECTED, i, offsets, indices, positions, tangent1, tangent2, areas, areas,
+                  support_radius, kind, values, gradient)
     moment = 0.0
     for c in range(m):
         out[i, c] = 0.0

@@ -9,7 +9,7 @@ from functools import cached_property
 import numpy as np
 
 from lamella import geometry, operators
-from lamella._validate import as_array, positive, require_finite
+from lamella._validate import as_array, parse_enum, positive, require_finite
 from lamella.boundary import mirror_ghosts
 from lamella.kernels import KernelKind
 from lamella.neighbors import (
@@ -19,7 +19,7 @@ from lamella.neighbors import (
     self_neighbors,
     tangential_filter,
 )
-from lamella.operators import DivergenceForm, GradientForm, LaplacianForm, parse_form
+from lamella.operators import DivergenceForm, GradientForm, LaplacianForm
 from lamella.physics.thickness import projected_density
 from lamella.state import FilmState
 
@@ -165,7 +165,7 @@ class PointSurface:
         """
         values, scalar = self._field("f", f)
         tangent = operators.gradient(
-            parse_form(GradientForm, form), *self._args(), self.areas, self.thickness(),
+            parse_enum(GradientForm, form, "form"), *self._args(), self.areas, self.thickness(),
             self.support_radius, self.kernel.code, values,
         )
         world = (tangent[:, :, 0, None] * self.tangent1[:, None, :]
@@ -181,8 +181,8 @@ class PointSurface:
         vectors = as_array("u", u, ndim=2, width=3, count=self.state.count)
         require_finite("u", vectors)
         return operators.divergence(
-            parse_form(DivergenceForm, form), *self._args(), self.areas, self.support_radius,
-            self.kernel.code, vectors,
+            parse_enum(DivergenceForm, form, "form"), *self._args(), self.areas,
+            self.support_radius, self.kernel.code, vectors,
         )
 
     def laplacian(self, f: object,
@@ -194,7 +194,7 @@ class PointSurface:
         """
         values, scalar = self._field("f", f)
         out = operators.laplacian(
-            parse_form(LaplacianForm, form), *self._args(), self.areas, self.support_radius,
+            parse_enum(LaplacianForm, form, "form"), *self._args(), self.areas, self.support_radius,
             self.kernel.code, values, self._max_row,
         )
         return out[:, 0] if scalar else out
