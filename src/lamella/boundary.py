@@ -22,7 +22,8 @@ import numpy as np
 
 from lamella._validate import as_array, positive, require_finite
 
-__all__ = ["CircleRim", "PolygonRim", "Rim", "mirror_ghosts"]
+__all__ = ["BoxObstacle", "CircleRim", "Fixed", "Obstacle", "PlaneObstacle", "PolygonRim", "Rim",
+           "Rotation", "ScriptedPath", "SphereObstacle", "Translation", "mirror_ghosts"]
 
 _MIN_AREA_RATIO_DENOMINATOR = 0.1  # keeps (1 + k d)/(1 - k d) finite for tight rims
 ON_WIRE = 1e-6  # closer to a wire than this many support radii: on the wire
@@ -92,7 +93,7 @@ def mirror_ghosts(
     volumes: np.ndarray,
     rims: tuple[Rim, ...],
     support_radius: float,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Mirror ghosts of the particles near the rims.
 
     A particle on a wire (closer than ``ON_WIRE`` support radii) is its own mirror image and gets
@@ -106,15 +107,18 @@ def mirror_ghosts(
         support_radius: kernel support radius r_c, m; particles farther from a rim are not mirrored.
 
     Returns:
-        ghost positions (G, 3), m, and ghost volumes (G,), m^3.
+        ghost positions (G, 3), m, ghost volumes (G,), m^3, and the particle each ghost mirrors
+        (G,) int64.
     """
     on_wire = ON_WIRE * support_radius
     ghost_x: list[np.ndarray] = []
     ghost_v: list[np.ndarray] = []
+    source: list[np.ndarray] = []
 
     def add(near: np.ndarray, centres: np.ndarray, scale: np.ndarray | float = 1.0) -> None:
         ghost_x.append(2.0 * centres[near] - positions[near])
         ghost_v.append(volumes[near] * scale)
+        source.append(np.flatnonzero(near))
 
     for rim in rims:
         if isinstance(rim, CircleRim):
@@ -145,5 +149,159 @@ def mirror_ghosts(
                     & (line_distance[k] > on_wire) & (line_distance[k - 1] > on_wire))
             add(near, corner)
     if not ghost_x:
-        return np.zeros((0, 3)), np.zeros(0)
-    return np.concatenate(ghost_x), np.concatenate(ghost_v)
+        return np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=np.int64)
+    return np.concatenate(ghost_x), np.concatenate(ghost_v), np.concatenate(source)
+
+
+# --- kinematic motion of wires -----------------------------------------------------------------
+#
+# A motion maps a wire particle's rest position x0 (at t = 0) to its position x(t) and velocity
+# v(t). The particles flagged RIM follow it exactly; their velocities are prescribed, not
+# integrated, so a moving wire drags the film through the forces its neighbours feel.
+
+
+@dataclass(frozen=True)
+class Fixed:
+    """A wire at rest."""
+
+    def at(self, rest: np.ndarray, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """Positions (m) and velocities (m/s) at ``time`` (s) of points at ``rest`` (N, 3)."""
+        return rest.copy(), np.zeros_like(rest)
+
+
+@dataclass(frozen=True, eq=False)
+class Translation:
+    """A wire moving with constant ``velocity`` (3,), m/s."""
+
+    velocity: tuple[float, float, float]
+
+    def at(self, rest: np.ndarray, time: float) -> tuple[np.ndarray, np.ndarray]:
+        velocity = np.asarray(self.velocity, dtype=np.float64)
+        return rest + time * velocity, np.broadcast_to(velocity, rest.shape).copy()
+
+
+@dataclass(frozen=True, eq=False)
+class Rotation:
+    """A wire rotating about the axis through ``center`` (m) along ``axis`` at
+    ``angular_velocity`` (rad/s, right-handed)."""
+
+    center: tuple[float, float, float]
+    axis: tuple[float, float, float]
+    angular_velocity: float
+
+    def at(self, rest: np.ndarray, time: float) -> tuple[np.ndarray, np.ndarray]:
+        axis = np.asarray(self.axis, dtype=np.float64)
+        axis = axis / np.linalg.norm(axis)
+        centre = np.asarray(self.center, dtype=np.float64)
+        angle = self.angular_velocity * time
+        r = rest - centre
+        along = np.outer(r @ axis, axis)
+        perp = r - along
+        cross = np.cross(axis, perp)
+        position = centre + along + np.cos(angle) * perp + np.sin(angle) * cross
+        omega = self.angular_velocity * axis
+        return position, np.cross(omega, position - centre)
+
+
+@dataclass(frozen=True, eq=False)
+class ScriptedPath:
+    """A wire translated along ``displacement(t) -> (3,)`` m (with ``displacement(0) = 0``);
+    the velocity is its central difference over ``step`` s."""
+
+    displacement: object  # Callable[[float], ArrayLike]
+    step: float = 1e-6
+
+    def at(self, rest: np.ndarray, time: float) -> tuple[np.ndarray, np.ndarray]:
+        move = self.displacement  # type: ignore[assignment]
+        d = np.asarray(move(time), dtype=np.float64)  # type: ignore[operator]
+        ahead = np.asarray(move(time + self.step), dtype=np.float64)  # type: ignore[operator]
+        behind = np.asarray(move(max(time - self.step, 0.0)), dtype=np.float64)  # type: ignore
+        span = self.step + min(self.step, time)
+        if d.shape != (3,) or not np.all(np.isfinite(d)):
+            raise ValueError(f"displacement({time}): {d!r}; allowed: three finite numbers, m")
+        return rest + d, np.broadcast_to((ahead - behind) / span, rest.shape).copy()
+
+
+# --- analytic obstacles ------------------------------------------------------------------------
+#
+# Contact: a particle closer than ``margin`` to an obstacle (or inside it) loses the part of its
+# velocity that points into the obstacle, and one that is inside is given the normal speed that
+# carries it back to the margin within the step. Tangential velocity is kept (free slip).
+
+
+def _contact(distance: np.ndarray, normal: np.ndarray, velocities: np.ndarray, dt: float,
+             margin: float) -> int:
+    near = distance < margin
+    if not near.any():
+        return 0
+    vn = np.einsum("ij,ij->i", velocities[near], normal[near])
+    wanted = np.where(distance[near] < 0.0, (margin - distance[near]) / dt, 0.0)
+    velocities[near] += np.maximum(wanted - vn, 0.0)[:, None] * normal[near]
+    return int(near.sum())
+
+
+@dataclass(frozen=True, eq=False)
+class PlaneObstacle:
+    """The half-space behind the plane through ``point`` (m) with outward ``normal``."""
+
+    point: tuple[float, float, float]
+    normal: tuple[float, float, float]
+
+    def distance(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Signed distance (m, negative inside) and outward unit normal of each position."""
+        n = np.asarray(self.normal, dtype=np.float64)
+        n = n / np.linalg.norm(n)
+        return (positions - np.asarray(self.point, dtype=np.float64)) @ n, np.tile(n, (len(
+            positions), 1))
+
+    def project(self, positions, velocities, dt, margin) -> int:
+        """Apply the contact rule to ``velocities`` in place; returns the number of contacts."""
+        return _contact(*self.distance(positions), velocities, dt, margin)
+
+
+@dataclass(frozen=True, eq=False)
+class SphereObstacle:
+    """A solid ball of ``radius`` (m) at ``center`` (m)."""
+
+    center: tuple[float, float, float]
+    radius: float
+
+    def distance(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        r = positions - np.asarray(self.center, dtype=np.float64)
+        length = np.maximum(np.linalg.norm(r, axis=1), 1e-300)
+        return length - self.radius, r / length[:, None]
+
+    def project(self, positions, velocities, dt, margin) -> int:
+        return _contact(*self.distance(positions), velocities, dt, margin)
+
+
+@dataclass(frozen=True, eq=False)
+class BoxObstacle:
+    """A solid axis-aligned box from ``lower`` to ``upper`` corners, m."""
+
+    lower: tuple[float, float, float]
+    upper: tuple[float, float, float]
+
+    def distance(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        lo = np.asarray(self.lower, dtype=np.float64)
+        hi = np.asarray(self.upper, dtype=np.float64)
+        centre, half = (lo + hi) / 2, (hi - lo) / 2
+        q = np.abs(positions - centre) - half
+        sign = np.sign(positions - centre)
+        outside = np.maximum(q, 0.0)
+        out_len = np.linalg.norm(outside, axis=1)
+        inside = np.minimum(q.max(axis=1), 0.0)
+        distance = out_len + inside
+        normal = np.where(out_len[:, None] > 0, outside * sign / np.maximum(out_len, 1e-300)[
+            :, None], 0.0)
+        face = np.argmax(q, axis=1)
+        flat = out_len == 0
+        normal[flat] = 0.0
+        normal[flat, face[flat]] = sign[flat, face[flat]]
+        return distance, normal
+
+    def project(self, positions, velocities, dt, margin) -> int:
+        return _contact(*self.distance(positions), velocities, dt, margin)
+
+
+Obstacle = PlaneObstacle | SphereObstacle | BoxObstacle

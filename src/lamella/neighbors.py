@@ -330,7 +330,7 @@ def _keep(i: int, j: int, positions: np.ndarray, normals: np.ndarray, r2: float,
     ey = positions[j, 1] - positions[i, 1]
     ez = positions[j, 2] - positions[i, 2]
     e_n = ex * normals[i, 0] + ey * normals[i, 1] + ez * normals[i, 2]
-    return ex * ex + ey * ey + ez * ez - e_n * e_n < r2
+    return ex * ex + ey * ey + ez * ez - e_n * e_n <= r2
 
 
 @njit(cache=True, parallel=True)
@@ -366,7 +366,11 @@ def tangential_filter(
     max_normal_angle: float,
 ) -> NeighborList:
     """The tangential neighbours: j stays a neighbour of i if n_i . n_j >= cos(max_normal_angle)
-    and the projection of x_j - x_i on i's tangent plane is shorter than ``radius`` (m).
+    and the projection of x_j - x_i on i's tangent plane is no longer than ``radius`` (m).
+
+    With candidates from a 3-D search of the same radius the projected test always passes (a
+    projection is never longer), so the lists stay symmetric (j lists i when i lists j): pair
+    sums over them conserve what they exchange exactly.
 
     Args:
         neighbors: candidate lists of a self-search on ``positions`` (N, 3), m.

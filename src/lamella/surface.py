@@ -4,6 +4,7 @@ their own point clouds (and for the solver, which builds one per step)."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -23,13 +24,27 @@ from lamella.operators import DivergenceForm, GradientForm, LaplacianForm
 from lamella.physics.thickness import projected_density
 from lamella.state import FilmState
 
-__all__ = ["DEFAULT_MAX_NORMAL_ANGLE", "SUPPORT_FACTOR", "PointSurface"]
+__all__ = ["DEFAULT_MAX_NORMAL_ANGLE", "SUPPORT_FACTOR", "Ghosts", "PointSurface"]
 
 SUPPORT_FACTOR = 3.0
 """Default kernel support radius in particle spacings: about 27 neighbours (PHYSICS.md 3a)."""
 
 DEFAULT_MAX_NORMAL_ANGLE = math.radians(60.0)
 """Neighbours whose normals differ by more are not tangential neighbours, rad."""
+
+
+@dataclass(frozen=True, eq=False)
+class Ghosts:
+    """Mirror ghosts of the particles near the rims (``lamella.boundary.mirror_ghosts``).
+
+    ``sources[g]`` is the particle ghost g mirrors (it carries that particle's fields);
+    ``neighbors`` lists each particle's ghosts within the support radius.
+    """
+
+    positions: np.ndarray  # (G, 3) m
+    volumes: np.ndarray  # (G,) m^3
+    sources: np.ndarray  # (G,) int64
+    neighbors: NeighborList
 
 
 class PointSurface:
@@ -114,19 +129,27 @@ class PointSurface:
                                  self.support_radius, self.kernel.code)
 
     @cached_property
-    def _thickness_compensated(self) -> np.ndarray:
+    def ghosts(self) -> Ghosts | None:
+        """The rims' mirror ghosts and each particle's ghost neighbours (None without rims)."""
         state = self.state
-        thickness = self._thickness_raw
         if not state.rims:
-            return thickness
-        ghost_x, ghost_v = mirror_ghosts(state.positions, state.volumes, state.rims,
-                                         self.support_radius)
-        if ghost_x.shape[0] == 0:
-            return thickness
-        ghosts = query_radius(build_grid(ghost_x, self.support_radius), state.positions)
-        return thickness + projected_density(ghosts.offsets, ghosts.indices, ghost_x, ghost_v,
-                                             state.positions, self.normals,
-                                             self.support_radius, self.kernel.code)
+            return None
+        positions, volumes, sources = mirror_ghosts(state.positions, state.volumes, state.rims,
+                                                    self.support_radius)
+        if positions.shape[0] == 0:
+            return None
+        neighbors = query_radius(build_grid(positions, self.support_radius), state.positions)
+        return Ghosts(positions, volumes, sources, neighbors)
+
+    @cached_property
+    def _thickness_compensated(self) -> np.ndarray:
+        ghosts = self.ghosts
+        if ghosts is None:
+            return self._thickness_raw
+        return self._thickness_raw + projected_density(
+            ghosts.neighbors.offsets, ghosts.neighbors.indices, ghosts.positions,
+            ghosts.volumes, self.state.positions, self.normals, self.support_radius,
+            self.kernel.code)
 
     @cached_property
     def areas(self) -> np.ndarray:

@@ -119,12 +119,14 @@ def test_tangential_filter_matches_brute_force():
         expected = {
             j for j in within[i] if j == i or (
                 normals[i] @ normals[j] >= np.cos(angle)
-                and np.linalg.norm(projected[j]) < radius
+                and np.linalg.norm(projected[j]) <= radius
             )
         }
         assert kept[i] == expected
     # the sheets with opposite normals never mix
     assert all(j < count for i in range(count) for j in kept[i])
+    # symmetric lists: j lists i whenever i lists j
+    assert all(i in kept[j] for i in range(len(points)) for j in kept[i])
 
 
 def test_tangential_filter_bad_angle():

@@ -16,7 +16,7 @@ from numba import njit, prange
 
 from lamella.kernels import kernel_value
 
-__all__ = ["projected_density"]
+__all__ = ["advect_thickness", "projected_density", "xsph_velocity"]
 
 
 @njit(cache=True, parallel=True)
@@ -45,4 +45,49 @@ def projected_density(offsets, indices, source_positions, source_volumes, positi
             r2 = max(0.0, ex * ex + ey * ey + ez * ez - e_n * e_n)
             total += source_volumes[j] * kernel_value(kind, 2, math.sqrt(r2), support_radius)
         out[i] = total
+    return out
+
+
+def advect_thickness(advected: np.ndarray, measured: np.ndarray, volumes: np.ndarray,
+                     divergence: np.ndarray, dt: float, blend_rate: float) -> np.ndarray:
+    """The advected thickness after one step, m.
+
+    Dh/Dt = -h div_s(u) integrated exactly over the step (h e^(-dt div u), always positive), then
+    relaxed towards the thickness from the particle distribution at ``blend_rate`` (1/s), then
+    scaled so that sum_i A_i h_i = sum_i V_i (A_i = V_i / measured_i): the liquid volume it
+    describes stays the particles' volume exactly.
+
+    Args:
+        advected: h_hat (N,), m. measured: h from sum V W (N,), m. volumes: V (N,), m^3.
+        divergence: div_s(u) (N,), 1/s. dt: s. blend_rate: 1/s.
+    """
+    out = advected * np.exp(-dt * divergence)
+    out += min(1.0, dt * blend_rate) * (measured - out)
+    return out * (volumes.sum() / (volumes * out / measured).sum())
+
+
+@njit(cache=True, parallel=True)
+def xsph_velocity(offsets, indices, positions, normals, volumes, thickness, velocities,
+                  factor, support_radius, kind):
+    """XSPH-smoothed velocities v_i + factor sum_j (2 V_j / (h_i + h_j)) W_ij (v_j - v_i), m/s.
+
+    The pair weight V_i V_j W_ij / (h_i + h_j) is symmetric, so sum_i m_i (smoothed - v_i) = 0
+    on a flat film: the smoothing moves particles without moving the film's centre of mass.
+    """
+    n = positions.shape[0]
+    out = velocities.copy()
+    for i in prange(n):
+        for k in range(offsets[i], offsets[i + 1]):
+            j = indices[k]
+            if j == i:
+                continue
+            ex = positions[j, 0] - positions[i, 0]
+            ey = positions[j, 1] - positions[i, 1]
+            ez = positions[j, 2] - positions[i, 2]
+            e_n = ex * normals[i, 0] + ey * normals[i, 1] + ez * normals[i, 2]
+            r = math.sqrt(max(0.0, ex * ex + ey * ey + ez * ez - e_n * e_n))
+            w = factor * 2.0 * volumes[j] / (thickness[i] + thickness[j]) * \
+                kernel_value(kind, 2, r, support_radius)
+            for d in range(3):
+                out[i, d] += w * (velocities[j, d] - velocities[i, d])
     return out

@@ -1,0 +1,448 @@
+"""``Simulation``: the one place that orders the stages of a film step.
+
+Per step (symplectic Euler: forces from the state at t, then v(t + dt), then x(t + dt)):
+
+1. geometry: ``PointSurface`` of the current particles (neighbours, frames oriented and
+   transported from the last step's, tangential filter), thickness h from the particle
+   distribution (rim-compensated), areas A = V / h, mean curvature kappa;
+2. surfactant: Gamma = s / A, gamma(Gamma) from the equation of state;
+3. accelerations: capillary -2 gamma kappa / (rho h) n; Marangoni (symmetric pair form of the
+   2-D pressure 2 (gamma0 - gamma) + p_b); viscosity (mu / rho + nu_art) LB(v); optional
+   thickness capillarity and Trouton viscosity; gravity and scene forces. Air loading divides
+   the normal part by (rho h + m_air) instead of rho h;
+4. enclosed gas: the implicit excess pressure q of each bubble, a += q / (rho h + m_air) n;
+5. kick: v += dt a (wire particles take their prescribed velocity), obstacle contact;
+6. drift: x += dt v (or the XSPH-smoothed velocity), wire particles to their prescribed place;
+7. transport: surfactant diffusion (conservative pair flux), advected thickness;
+8. checks: non-finite values, speeds above ``max_speed``; a failing step raises
+   ``SimulationError`` naming the step, the quantity and the particle, and leaves ``state`` at
+   the last good step.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lamella.boundary import Fixed, Obstacle, Rotation, ScriptedPath, Translation
+from lamella.params import FilmParameters
+from lamella.physics import gas as gas_model
+from lamella.physics.capillary import capillary_pressure
+from lamella.physics.external import ExternalForce, external_acceleration
+from lamella.physics.marangoni import pair_pressure_acceleration
+from lamella.physics.surfactant import (
+    EquationOfState,
+    diffusion_rate,
+    elasticity,
+    surface_tension,
+)
+from lamella.physics.thickness import advect_thickness, xsph_velocity
+from lamella.state import FilmState, ParticleFlag
+from lamella.surface import PointSurface
+
+__all__ = ["Boundaries", "Simulation", "SimulationError"]
+
+Motion = Fixed | Translation | Rotation | ScriptedPath
+
+
+class SimulationError(RuntimeError):
+    """A step went unstable. ``step``, ``quantity`` and ``particle`` say where; the simulation's
+    ``state`` is still the last good one."""
+
+    def __init__(self, step: int, quantity: str, particle: int, detail: str) -> None:
+        self.step, self.quantity, self.particle = step, quantity, particle
+        super().__init__(f"step {step}: {quantity} of particle {particle} {detail}; the state "
+                         f"of step {step - 1} is kept")
+
+
+@dataclass
+class Boundaries:
+    """What holds and pushes the film.
+
+    Attributes:
+        motion: how the wire particles (``ParticleFlag.RIM``) and the state's rims move.
+        obstacles: analytic solids the particles cannot enter (free slip).
+        forces: scene forces, ``force(time, state) -> (N, 3)`` accelerations in m/s^2.
+        contact_margin: distance from an obstacle at which contact starts, m (default: half the
+            particle spacing).
+    """
+
+    motion: Motion = field(default_factory=Fixed)
+    obstacles: tuple[Obstacle, ...] = ()
+    forces: tuple[ExternalForce, ...] = ()
+    contact_margin: float | None = None
+
+
+class Simulation:
+    """A film in motion.
+
+    Args:
+        state: the particles at t = 0 (copied).
+        params: physical and numerical parameters (default: a soap film).
+        boundaries: wires' motion, obstacles, scene forces.
+        enclosed: the closed films that hold gas: a sequence of particle index arrays (or
+            ``EnclosedGas`` objects), or "all" for a state that is one bubble. A gas given as
+            indices starts at rest with its Laplace pressure q = 2 <gamma kappa>.
+        outside_pressure: p_out around the bubbles, Pa.
+        adiabatic_index: 1 for isothermal gas, 1.4 for adiabatic air.
+    """
+
+    def __init__(
+        self,
+        state: FilmState,
+        params: FilmParameters | None = None,
+        boundaries: Boundaries | None = None,
+        *,
+        enclosed: str | Sequence[np.ndarray | gas_model.EnclosedGas] = (),
+        outside_pressure: float = gas_model.ATMOSPHERE,
+        adiabatic_index: float = 1.0,
+    ) -> None:
+        if not isinstance(state, FilmState):
+            raise ValueError(f"state: {type(state).__name__}; allowed: a lamella.FilmState")
+        self.params = FilmParameters() if params is None else params
+        if not isinstance(self.params, FilmParameters):
+            raise ValueError(f"params: {type(params).__name__}; allowed: FilmParameters")
+        self.boundaries = Boundaries() if boundaries is None else boundaries
+        self.state = state.copy()
+        self.time = 0.0
+        self.steps = 0
+        self.dt = 0.0
+        self.dt_bound = ""
+        self.events: dict[str, int] = {"degenerate_frames": 0, "failed_fits": 0, "contacts": 0}
+        self.spacing = state.nominal_spacing
+        self.support_radius = self.params.support_factor * self.spacing
+        self._wire = state.has_flag(ParticleFlag.RIM) | state.has_flag(ParticleFlag.FIXED)
+        self._wire_rest = state.positions[self._wire].copy()
+        self._rims_rest = state.rims
+        self._last_acceleration = 0.0
+        self._surface = self._geometry(self.state)
+        self._check_concentration(self._fields["concentration"], "surfactant_amount")
+        if isinstance(enclosed, str):
+            if enclosed != "all":
+                raise ValueError(f"enclosed: {enclosed!r}; allowed: 'all' or index arrays")
+            enclosed = [np.arange(state.count)]
+        self.gas: list[gas_model.EnclosedGas] = []
+        for item in enclosed:
+            if isinstance(item, gas_model.EnclosedGas):
+                self.gas.append(item)
+                continue
+            idx = np.asarray(item, dtype=np.int64)
+            if idx.ndim != 1 or idx.size == 0 or idx.min() < 0 or idx.max() >= state.count:
+                raise ValueError(f"enclosed: indices must lie in [0, {state.count}); got "
+                                 f"{idx.size} indices")
+            f = self._fields
+            laplace = float(np.sum(2.0 * f["tension"][idx] * f["kappa"][idx] * f["areas"][idx])
+                            / np.sum(f["areas"][idx]))
+            self.gas.append(gas_model.EnclosedGas.at_equilibrium(
+                idx, state.positions, self._surface.normals, f["areas"], laplace,
+                outside_pressure, adiabatic_index))
+
+    # --- geometry and fields ---------------------------------------------------------------
+
+    def _geometry(self, state: FilmState) -> PointSurface:
+        surface = PointSurface(state, self.support_radius, kernel=self.params.kernel)
+        thickness = surface.thickness()
+        areas = state.volumes / thickness
+        concentration = state.surfactant_amount / areas
+        p = self.params
+        self._fields = {
+            "thickness": thickness,
+            "areas": areas,
+            "kappa": surface.mean_curvature(),
+            "concentration": concentration,
+            "tension": surface_tension(concentration, p.equation_of_state, p.tension_clean,
+                                       p.temperature, p.saturation_concentration),
+        }
+        lonely = np.flatnonzero(surface.neighbor_counts <= 1)
+        if lonely.size:
+            raise SimulationError(self.steps + 1, "neighbour count", int(lonely[0]),
+                                  "is 0 (the particle left the film)")
+        return surface
+
+    def _check_concentration(self, concentration: np.ndarray, name: str) -> None:
+        p = self.params
+        if p.equation_of_state is EquationOfState.LANGMUIR:
+            over = np.flatnonzero(concentration >= p.saturation_concentration)
+            if over.size:
+                i = int(over[0])
+                raise ValueError(
+                    f"{name}: particle {i} has a concentration of {concentration[i]:.4g} mol/m^2 "
+                    f"at or above the Langmuir saturation {p.saturation_concentration:.4g}; "
+                    "allowed: below it")
+
+    # --- time step --------------------------------------------------------------------------
+
+    def time_step_bounds(self) -> dict[str, float]:
+        """Every stability bound on dt, s (before the Courant factor), by name."""
+        p, f, dx = self.params, self._fields, self.spacing
+        rho_h = p.density * f["thickness"].min()
+        bounds = {}
+        speed = float(np.sqrt((self.state.velocities**2).sum(axis=1)).max())
+        if speed > 0.0:
+            bounds["advection"] = dx / speed
+        bounds["flexural"] = dx / math.sqrt(2.0 * f["tension"].max() / (rho_h + p.air_added_mass))
+        modulus = float(elasticity(f["concentration"], p.equation_of_state, p.temperature,
+                                   p.saturation_concentration).max()) + p.background_pressure
+        if modulus > 0.0:
+            bounds["marangoni"] = dx / math.sqrt(modulus / rho_h)
+        diffusivity = max(p.viscosity / p.density + p.artificial_viscosity
+                          + (4.0 * p.viscosity / p.density if p.trouton_viscosity else 0.0),
+                          p.surface_diffusivity)
+        if diffusivity > 0.0:
+            bounds["viscous"] = dx * dx / (4.0 * diffusivity)
+        if self._last_acceleration > 0.0:
+            bounds["force"] = math.sqrt(dx / self._last_acceleration)
+        if p.thickness_capillarity:
+            omega_per_k2 = math.sqrt(f["tension"].max() / (2.0 * p.density))
+            bounds["thickness_capillarity"] = 2.0 * dx * dx / (math.pi**2 * omega_per_k2)
+        return bounds
+
+    def stable_dt(self) -> tuple[float, str]:
+        """courant x the smallest bound, capped at ``max_dt``; and the bound's name."""
+        bounds = self.time_step_bounds()
+        name = min(bounds, key=bounds.get)
+        dt = self.params.courant * bounds[name]
+        if dt > self.params.max_dt:
+            return self.params.max_dt, "max_dt"
+        return dt, name
+
+    # --- the step ---------------------------------------------------------------------------
+
+    def _accelerations(self, surface: PointSurface) -> tuple[np.ndarray, np.ndarray]:
+        """Tangential and normal-force accelerations (N, 3), m/s^2; the normal part is still
+        per film mass (divided by rho h)."""
+        p, f, state = self.params, self._fields, self.state
+        kind = p.kernel.code
+        rho_h = p.density * f["thickness"]
+        normals = surface.normals
+        normal_stress = capillary_pressure(f["tension"], f["kappa"])
+        if p.marangoni_form == "symmetric":
+            pressure = 2.0 * (p.tension_clean - f["tension"]) + p.background_pressure
+            acc = pair_pressure_acceleration(
+                surface.neighbors.offsets, surface.neighbors.indices, state.positions,
+                state.volumes, f["thickness"], pressure, state.positions, surface.tangent1,
+                surface.tangent2, f["thickness"], pressure, p.density, surface.support_radius,
+                kind)
+            ghosts = surface.ghosts
+            if ghosts is not None:
+                g = ghosts.sources
+                acc += pair_pressure_acceleration(
+                    ghosts.neighbors.offsets, ghosts.neighbors.indices, ghosts.positions,
+                    ghosts.volumes, f["thickness"][g], pressure[g], state.positions,
+                    surface.tangent1, surface.tangent2, f["thickness"], pressure, p.density,
+                    surface.support_radius, kind)
+        else:
+            acc = (2.0 / rho_h)[:, None] * surface.gradient(f["tension"])
+        nu = p.viscosity / p.density + p.artificial_viscosity
+        if nu > 0.0:
+            acc += nu * surface.laplacian(state.velocities)
+        if p.trouton_viscosity:
+            div = surface.divergence(state.velocities)
+            acc += 4.0 * p.viscosity / p.density * surface.gradient(div)
+        if p.thickness_capillarity:
+            acc += (f["tension"] / (2.0 * p.density))[:, None] * surface.gradient(
+                surface.laplacian(f["thickness"]))
+        acc += external_acceleration(p.gravity, self.boundaries.forces, self.time, state)
+        # split: the normal part feels the air's added mass as well
+        an = np.einsum("ij,ij->i", acc, normals) + normal_stress / rho_h
+        tangential = acc - np.einsum("ij,ij->i", acc, normals)[:, None] * normals
+        return tangential, an
+
+    def step(self, dt: float | None = None) -> float:
+        """Advance one step of ``dt`` s (default: the stable dt); returns the dt taken."""
+        p, state = self.params, self.state
+        surface, f = self._surface, self._fields
+        stable, bound = self.stable_dt()
+        if dt is None:
+            dt = stable
+        elif not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt: {dt!r}; allowed: a finite value > 0 s")
+        else:
+            bound = "given"
+        step = self.steps + 1
+        normals = surface.normals
+        rho_h = p.density * f["thickness"]
+        inertia = rho_h + p.air_added_mass  # normal inertia per area, kg/m^2
+        tangential, an = self._accelerations(surface)
+        an = an * rho_h / inertia
+        free = ~self._wire
+        for gas in self.gas:
+            idx = gas.particles
+            areas = f["areas"][idx]
+            vn = np.einsum("ij,ij->i", state.velocities[idx], normals[idx]) + dt * an[idx]
+            volume = gas_model.gas_volume(state.positions[idx], normals[idx], areas)
+            mass = inertia[idx] * areas
+            moving = free[idx]
+            predicted = volume + dt * float(areas @ vn)
+            compliance = dt * dt * float(np.sum((areas * areas / mass)[moving]))
+            gas.volume = volume
+            gas.pressure_excess = gas.solve(predicted, compliance)
+            an[idx] += gas.pressure_excess / inertia[idx]
+        acceleration = tangential + an[:, None] * normals
+        velocities = state.velocities + dt * acceleration
+        if p.hyperviscosity > 0.0:
+            velocities -= self._hyperviscous_change(surface, velocities)
+        new_time = self.time + dt
+        wire_x, wire_v = self.boundaries.motion.at(self._wire_rest, new_time)
+        velocities[self._wire] = wire_v
+        margin = (0.5 * self.spacing if self.boundaries.contact_margin is None
+                  else self.boundaries.contact_margin)
+        contacts = 0
+        for obstacle in self.boundaries.obstacles:
+            moving_v = velocities[free]
+            contacts += obstacle.project(state.positions[free], moving_v, dt, margin)
+            velocities[free] = moving_v
+        drift = velocities
+        if p.xsph > 0.0:
+            drift = xsph_velocity(surface.neighbors.offsets, surface.neighbors.indices,
+                                  state.positions, normals, state.volumes, f["thickness"],
+                                  velocities, p.xsph, surface.support_radius, p.kernel.code)
+            drift[self._wire] = wire_v
+        positions = state.positions + dt * drift
+        positions[self._wire] = wire_x
+        amounts = state.surfactant_amount
+        if p.surface_diffusivity > 0.0 and amounts.any():
+            amounts = amounts + dt * diffusion_rate(
+                surface.neighbors.offsets, surface.neighbors.indices, state.positions,
+                surface.tangent1, surface.tangent2, f["areas"], f["concentration"],
+                p.surface_diffusivity, surface.support_radius, p.kernel.code)
+        divergence = surface.divergence(velocities)
+        thickness = advect_thickness(state.thickness, f["thickness"], state.volumes,
+                                     divergence, dt, p.thickness_blend_rate)
+        self._check(step, positions, velocities, thickness, amounts)
+        new = FilmState(
+            positions=positions, velocities=velocities, normals=normals,
+            tangent1=surface.tangent1, volumes=state.volumes, thickness=thickness,
+            surfactant_amount=amounts, flags=state.flags,
+            rims=self._moved_rims(new_time), spacing=state.spacing,
+        )
+        surface_next = self._geometry_checked(new, step)
+        self.state, self._surface = new, surface_next
+        self.time = new_time
+        self.steps = step
+        self.dt, self.dt_bound = dt, bound
+        self._last_acceleration = float(np.sqrt((acceleration**2).sum(axis=1))[free].max()
+                                        if free.any() else 0.0)
+        self.events["degenerate_frames"] += surface.degenerate_frames
+        self.events["failed_fits"] += surface.failed_fits
+        self.events["contacts"] += contacts
+        return dt
+
+    def _hyperviscous_change(self, surface: PointSurface, velocities: np.ndarray) -> np.ndarray:
+        """eps (dx / pi)^4 P LB(LB(P v)) with P the tangent projector: per step, it removes the
+        fraction eps of a grid-scale tangential mode (wavelength 2 dx) and (2 dx / lambda)^4 eps
+        of a mode of wavelength lambda."""
+        normals = surface.normals
+        tangential = velocities - np.einsum("ij,ij->i", velocities, normals)[:, None] * normals
+        change = surface.laplacian(surface.laplacian(tangential))
+        change -= np.einsum("ij,ij->i", change, normals)[:, None] * normals
+        change *= self.params.hyperviscosity * (self.spacing / math.pi) ** 4
+        change[self._wire] = 0.0
+        return change
+
+    def _geometry_checked(self, new: FilmState, step: int) -> PointSurface:
+        fields_before = self._fields
+        try:
+            surface = self._geometry(new)
+            if self.params.equation_of_state is EquationOfState.LANGMUIR:
+                c = self._fields["concentration"]
+                over = np.flatnonzero(c >= self.params.saturation_concentration)
+                if over.size:
+                    raise SimulationError(step, "surfactant concentration", int(over[0]),
+                                          f"reached {c[over[0]]:.4g} mol/m^2, at or above the "
+                                          "Langmuir saturation")
+        except SimulationError:
+            self._fields = fields_before
+            raise
+        return surface
+
+    def _moved_rims(self, time: float):
+        motion = self.boundaries.motion
+        if isinstance(motion, Fixed) or not self._rims_rest:
+            return self._rims_rest
+        from lamella.boundary import CircleRim, PolygonRim
+
+        moved = []
+        for rim in self._rims_rest:
+            if isinstance(rim, CircleRim):
+                x, _ = motion.at(np.array([rim.center, rim.center + rim.axis]), time)
+                moved.append(CircleRim(x[0], rim.radius, x[1] - x[0]))
+            elif isinstance(rim, PolygonRim):
+                moved.append(PolygonRim(motion.at(rim.vertices, time)[0]))
+        return tuple(moved)
+
+    def _check(self, step: int, positions, velocities, thickness, amounts) -> None:
+        for name, values in (("position", positions), ("velocity", velocities),
+                             ("thickness", thickness), ("surfactant amount", amounts)):
+            bad = ~np.isfinite(values)
+            if bad.any():
+                i = int(np.argwhere(bad)[0][0])
+                raise SimulationError(step, name, i, "is not finite")
+        speed = np.sqrt((velocities**2).sum(axis=1))
+        i = int(np.argmax(speed))
+        if speed[i] > self.params.max_speed:
+            raise SimulationError(step, "speed", i, f"is {speed[i]:.4g} m/s, above max_speed "
+                                  f"{self.params.max_speed} m/s")
+
+    def advance(self, duration: float) -> int:
+        """Advance by ``duration`` s in stable steps, the last one shortened so that the time
+        lands exactly on the current time + ``duration``; returns the number of steps."""
+        if not (math.isfinite(duration) and duration > 0.0):
+            raise ValueError(f"duration: {duration!r}; allowed: a finite value > 0 s")
+        target = self.time + duration
+        taken = 0
+        while self.time < target:
+            stable, _ = self.stable_dt()
+            remaining = target - self.time
+            if remaining <= stable * (1.0 + 1e-9):
+                self.step(remaining)
+                self.time = target
+            else:
+                self.step(stable if remaining > 2.0 * stable else 0.5 * remaining)
+            taken += 1
+        return taken
+
+    def relax(self, duration: float, damping_time: float) -> None:
+        """A damped run before t = 0: velocities decay with ``damping_time`` (s) while the
+        particles settle for ``duration`` (s); then velocities, time and step count are reset.
+        The film's shape stays as its own forces hold it (gas, wires), and its volume is exact."""
+        if not (math.isfinite(damping_time) and damping_time > 0.0):
+            raise ValueError(f"damping_time: {damping_time!r}; allowed: a finite value > 0 s")
+        end = self.time + duration
+        while self.time < end:
+            dt = self.step()
+            self.state.velocities *= math.exp(-dt / damping_time)
+        self.state.velocities[:] = 0.0
+        self.time, self.steps = 0.0, 0
+        for gas in self.gas:  # the relaxed film holds its gas at the pressure it settled to
+            gas.constant = (gas.outside_pressure + gas.pressure_excess) * \
+                gas.volume**gas.adiabatic_index
+
+    # --- diagnostics ------------------------------------------------------------------------
+
+    def diagnostics(self) -> dict:
+        """Conserved quantities, energies, extremes and event counts of the current state."""
+        state, f, p = self.state, self._fields, self.params
+        speed = np.sqrt((state.velocities**2).sum(axis=1))
+        mass = p.density * state.volumes
+        return {
+            "time": self.time,
+            "steps": self.steps,
+            "dt": self.dt,
+            "dt_bound": self.dt_bound,
+            "particle_count": state.count,
+            "liquid_volume": float(state.volumes.sum()),
+            "surfactant_amount": float(state.surfactant_amount.sum()),
+            "kinetic_energy": float(0.5 * np.sum(mass * speed**2)),
+            "momentum": (mass[:, None] * state.velocities).sum(axis=0),
+            "max_speed": float(speed.max()),
+            "gas_pressure_excess": [g.pressure_excess for g in self.gas],
+            "gas_volume": [g.volume for g in self.gas],
+            "mean_thickness": float(state.volumes.sum() / f["areas"].sum()),
+            "min_thickness": float(f["thickness"].min()),
+            "max_thickness": float(f["thickness"].max()),
+            "events": dict(self.events),
+        }
