@@ -269,3 +269,58 @@ def laplacian(form, offsets, indices, positions, tangent1, tangent2, areas, supp
     """Laplace-Beltrami of ``values`` (N, m), (N, m), units of f / m^2."""
     return _laplacian(_CODES[form], offsets, indices, positions, tangent1, tangent2, areas,
                       support_radius, kind, values, max_row)
+
+
+@njit(cache=True, inline="always")
+def _pair_weight(i, j, positions, tangent1, tangent2, support_radius, kind):
+    """F_ij = -(dW/dr)/r in i's tangent plane and r^2 there."""
+    u, v, f = _pair(i, j, positions, tangent1, tangent2, support_radius, kind)
+    return f, u * u + v * v
+
+
+@njit(cache=True, parallel=True)
+def pair_weights(offsets, indices, positions, tangent1, tangent2, areas, support_radius, kind):
+    """S_ij = (c_i + c_j) (F_ij + F_ji) / 2 for every CSR entry (0 for j = i), 1/m^4, with
+    c_i = 2 / sum_j A_j F_ij r_ij^2 the second-moment normalisation of the Brookshaw Laplacian.
+    Symmetric in i and j (F_ij uses i's tangent plane, F_ji j's)."""
+    n = positions.shape[0]
+    scale = np.zeros(n)
+    for i in prange(n):
+        moment = 0.0
+        for k in range(offsets[i], offsets[i + 1]):
+            j = indices[k]
+            if j == i:
+                continue
+            f, r2 = _pair_weight(i, j, positions, tangent1, tangent2, support_radius, kind)
+            moment += areas[j] * f * r2
+        scale[i] = 2.0 / moment if moment > 0.0 else 0.0
+    out = np.zeros(indices.shape[0])
+    for i in prange(n):
+        for k in range(offsets[i], offsets[i + 1]):
+            j = indices[k]
+            if j == i:
+                continue
+            fi, _ = _pair_weight(i, j, positions, tangent1, tangent2, support_radius, kind)
+            fj, _ = _pair_weight(j, i, positions, tangent1, tangent2, support_radius, kind)
+            out[k] = 0.5 * (scale[i] + scale[j]) * (fi + fj)
+    return out
+
+
+@njit(cache=True, parallel=True)
+def pair_exchange(offsets, indices, weights_ij, areas, weights, values):
+    """Conservative Laplacian exchange sum_j A_i A_j g_ij S_ij (f_j - f_i), (N, m).
+
+    ``weights_ij``: S_ij of ``pair_weights``; g_ij = (g_i + g_j) / 2 from the per-particle
+    ``weights`` g. Every factor is symmetric in i and j, so over symmetric neighbour lists
+    sum_i out_i = 0 exactly: what i gains j loses. Divided by A_i (and g_i) it approximates
+    LB(f) (consistent on a regular lattice). Units: those of f times m^2 (times g).
+    """
+    n, m = values.shape
+    out = np.zeros((n, m))
+    for i in prange(n):
+        for k in range(offsets[i], offsets[i + 1]):
+            j = indices[k]
+            w = areas[i] * areas[j] * 0.5 * (weights[i] + weights[j]) * weights_ij[k]
+            for c in range(m):
+                out[i, c] += w * (values[j, c] - values[i, c])
+    return out

@@ -8,6 +8,7 @@ physics (background pressure, regulariser, blend rate, Courant number) is named 
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass, fields
 
@@ -17,7 +18,15 @@ from lamella._validate import parse_enum
 from lamella.kernels import KernelKind
 from lamella.physics.surfactant import EquationOfState
 
-__all__ = ["FilmParameters"]
+__all__ = ["FilmParameters", "MarangoniForm"]
+
+
+class MarangoniForm(enum.Enum):
+    """How the tangential (Marangoni) force is discretised."""
+
+    SYMMETRIC = "symmetric"  # pair form of 2 (gamma0 - gamma) + p_b: conservative, regular
+    CORRECTED = "corrected"  # 2 grad(gamma) / (rho h), corrected gradient: exact at rest, but
+    # unstable on disordered flat films (docs/design/dynamics.md)
 
 
 @dataclass(frozen=True)
@@ -46,8 +55,15 @@ class FilmParameters:
     Numerics:
         kernel: "wendland_c2" or "cubic_spline".
         support_factor: kernel support radius in particle spacings (> 1).
+        marangoni_form: "symmetric" (default; the pair form of the 2-D pressure
+            2 (gamma0 - gamma) + p_b, momentum-conserving, keeps particles regular) or
+            "corrected" (2 grad(gamma) / (rho h) with the corrected gradient: no spurious flow at
+            rest, but unstable on disordered flat films).
         background_pressure: p_b, N/m (>= 0): a constant 2-D pressure added to the tangential
             pair force; its gradient is zero, it only keeps the particles regular.
+        hyperviscosity: eps >= 0, the tangential regulariser: per step v -= eps (dx / pi)^4
+            P L(L(P v)), which removes the fraction eps of a grid-scale tangential mode and
+            (2 dx / lambda)^4 eps of a mode of wavelength lambda (0.3: PHYSICS.md 3d).
         xsph: XSPH velocity smoothing factor in [0, 1): positions move with
             v_i + xsph sum_j (A_j W_ij / sum_k A_k W_ik)(v_j - v_i), momentum-conserving.
         artificial_viscosity: extra kinematic viscosity, m^2/s (>= 0), off by default.
@@ -72,8 +88,8 @@ class FilmParameters:
     kernel: KernelKind | str = KernelKind.WENDLAND_C2
     support_factor: float = 3.0
     background_pressure: float = 0.02
-    marangoni_form: str = "symmetric"
-    hyperviscosity: float = 0.0
+    marangoni_form: MarangoniForm | str = MarangoniForm.SYMMETRIC
+    hyperviscosity: float = 0.3
     xsph: float = 0.0
     artificial_viscosity: float = 0.0
     thickness_blend_rate: float = 10.0
@@ -86,6 +102,8 @@ class FilmParameters:
         set_(self, "equation_of_state",
              parse_enum(EquationOfState, self.equation_of_state, "equation_of_state"))
         set_(self, "kernel", KernelKind.parse(self.kernel))
+        set_(self, "marangoni_form", parse_enum(MarangoniForm, self.marangoni_form,
+                                                "marangoni_form"))
         gravity = np.asarray(self.gravity, dtype=np.float64)
         if gravity.shape != (3,) or not np.all(np.isfinite(gravity)):
             raise ValueError(f"gravity: {self.gravity!r}; allowed: three finite numbers, m/s^2")
@@ -96,7 +114,7 @@ class FilmParameters:
             "saturation_concentration": (">", 0.0, "mol/m^2"),
             "surface_diffusivity": (">=", 0.0, "m^2/s"), "air_added_mass": (">=", 0.0, "kg/m^2"),
             "support_factor": (">", 1.0, "spacings"), "background_pressure": (">=", 0.0, "N/m"),
-            "artificial_viscosity": (">=", 0.0, "m^2/s"),
+            "artificial_viscosity": (">=", 0.0, "m^2/s"), "hyperviscosity": (">=", 0.0, "-"),
             "thickness_blend_rate": (">=", 0.0, "1/s"), "max_dt": (">", 0.0, "s"),
             "max_speed": (">", 0.0, "m/s"),
         }

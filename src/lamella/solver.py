@@ -28,7 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lamella.boundary import Fixed, Obstacle, Rotation, ScriptedPath, Translation
-from lamella.params import FilmParameters
+from lamella.operators import pair_exchange
+from lamella.params import FilmParameters, MarangoniForm
 from lamella.physics import gas as gas_model
 from lamella.physics.capillary import capillary_pressure
 from lamella.physics.external import ExternalForce, external_acceleration
@@ -219,7 +220,7 @@ class Simulation:
         rho_h = p.density * f["thickness"]
         normals = surface.normals
         normal_stress = capillary_pressure(f["tension"], f["kappa"])
-        if p.marangoni_form == "symmetric":
+        if p.marangoni_form is MarangoniForm.SYMMETRIC:
             pressure = 2.0 * (p.tension_clean - f["tension"]) + p.background_pressure
             acc = pair_pressure_acceleration(
                 surface.neighbors.offsets, surface.neighbors.indices, state.positions,
@@ -238,7 +239,7 @@ class Simulation:
             acc = (2.0 / rho_h)[:, None] * surface.gradient(f["tension"])
         nu = p.viscosity / p.density + p.artificial_viscosity
         if nu > 0.0:
-            acc += nu * surface.laplacian(state.velocities)
+            acc += nu * self._mass_laplacian(surface, state.velocities)
         if p.trouton_viscosity:
             div = surface.divergence(state.velocities)
             acc += 4.0 * p.viscosity / p.density * surface.gradient(div)
@@ -306,9 +307,8 @@ class Simulation:
         amounts = state.surfactant_amount
         if p.surface_diffusivity > 0.0 and amounts.any():
             amounts = amounts + dt * diffusion_rate(
-                surface.neighbors.offsets, surface.neighbors.indices, state.positions,
-                surface.tangent1, surface.tangent2, f["areas"], f["concentration"],
-                p.surface_diffusivity, surface.support_radius, p.kernel.code)
+                surface.neighbors.offsets, surface.neighbors.indices, surface.pair_weights,
+                f["areas"], f["concentration"], p.surface_diffusivity)
         divergence = surface.divergence(velocities)
         thickness = advect_thickness(state.thickness, f["thickness"], state.volumes,
                                      divergence, dt, p.thickness_blend_rate)
@@ -331,13 +331,23 @@ class Simulation:
         self.events["contacts"] += contacts
         return dt
 
+    def _mass_laplacian(self, surface: PointSurface, values: np.ndarray) -> np.ndarray:
+        """LB of the columns of ``values`` (N, m) in the momentum-conserving pair form
+        (``operators.pair_exchange`` with thickness weights, divided by h_i A_i): sum_i m_i
+        times it vanishes exactly over a film's particles. Units of values / m^2."""
+        f = self._fields
+        exchange = pair_exchange(surface.neighbors.offsets, surface.neighbors.indices,
+                                 surface.pair_weights, f["areas"], f["thickness"], values)
+        return exchange / (f["thickness"] * f["areas"])[:, None]
+
     def _hyperviscous_change(self, surface: PointSurface, velocities: np.ndarray) -> np.ndarray:
-        """eps (dx / pi)^4 P LB(LB(P v)) with P the tangent projector: per step, it removes the
+        """eps (dx / pi)^4 P L(L(P v)) with P the tangent projector and L the momentum-conserving
+        pair Laplacian (exactly conserving on a flat film): per step, it removes the
         fraction eps of a grid-scale tangential mode (wavelength 2 dx) and (2 dx / lambda)^4 eps
         of a mode of wavelength lambda."""
         normals = surface.normals
         tangential = velocities - np.einsum("ij,ij->i", velocities, normals)[:, None] * normals
-        change = surface.laplacian(surface.laplacian(tangential))
+        change = self._mass_laplacian(surface, self._mass_laplacian(surface, tangential))
         change -= np.einsum("ij,ij->i", change, normals)[:, None] * normals
         change *= self.params.hyperviscosity * (self.spacing / math.pi) ** 4
         change[self._wire] = 0.0

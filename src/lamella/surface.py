@@ -156,6 +156,13 @@ class PointSurface:
         """Film area of each particle, A_i = V_i / h_i with the measured thickness, m^2."""
         return self.state.volumes / self.thickness()
 
+    @cached_property
+    def pair_weights(self) -> np.ndarray:
+        """S_ij of the conservative pair Laplacian for every neighbour entry, 1/m^4
+        (``operators.pair_weights``)."""
+        return operators.pair_weights(*self._args(), self.areas, self.support_radius,
+                                      self.kernel.code)
+
     def mean_curvature(self) -> np.ndarray:
         """Mean curvature kappa = kappa1 + kappa2 from the height-function fit, 1/m (2/R on a
         sphere with outward normals; 0 where the fit failed, counted in ``failed_fits``)."""

@@ -15,10 +15,10 @@ wave speed is sqrt(E / (rho h)).
 
 Surface diffusion, D_s LB(Gamma), is written as a pair flux that conserves sum_i s_i exactly:
 
-    ds_i/dt = sum_j D_s A_i A_j (Gamma_j - Gamma_i) (c_i + c_j) F_ij,
+    ds_i/dt = D_s sum_j A_i A_j S_ij (Gamma_j - Gamma_i)      (``operators.pair_exchange``)
 
-with F_ij = -(dW/dr)/r and c_i = 2 / sum_j A_j F_ij r_ij^2 the second-moment normalisation of the
-Brookshaw Laplacian (PHYSICS.md 3b): antisymmetric in i, j, consistent on a regular lattice.
+with S_ij the symmetrised, second-moment-normalised Brookshaw weight (PHYSICS.md 3b):
+antisymmetric in i, j, consistent on a regular lattice.
 """
 
 from __future__ import annotations
@@ -27,9 +27,8 @@ import enum
 import math
 
 import numpy as np
-from numba import njit, prange
 
-from lamella.kernels import kernel_gradient
+from lamella.operators import pair_exchange
 
 __all__ = ["GAS_CONSTANT", "EquationOfState", "diffusion_rate", "elasticity", "surface_tension",
            "with_concentration"]
@@ -70,53 +69,16 @@ def elasticity(concentration: np.ndarray, eos: EquationOfState, temperature: flo
     return 2.0 * rt * concentration * saturation / (saturation - concentration)
 
 
-@njit(cache=True, parallel=True)
-def diffusion_rate(offsets, indices, positions, tangent1, tangent2, areas, concentration,
-                   diffusivity, support_radius, kind):
+def diffusion_rate(offsets, indices, pair_weights, areas, concentration,
+                   diffusivity) -> np.ndarray:
     """ds_i/dt of surface diffusion, mol/s, in the conservative pair form of the module doc.
 
-    ``diffusivity``: D_s, m^2/s; the other arguments as in ``lamella.operators``.
+    ``pair_weights``: S_ij (``operators.pair_weights``); areas: A (N,), m^2; concentration:
+    Gamma (N,), mol/m^2; ``diffusivity``: D_s, m^2/s.
     """
-    n = positions.shape[0]
-    scale = np.zeros(n)
-    for i in prange(n):
-        moment = 0.0
-        for k in range(offsets[i], offsets[i + 1]):
-            j = indices[k]
-            if j == i:
-                continue
-            f, r2 = _pair_weight(i, j, positions, tangent1, tangent2, support_radius, kind)
-            moment += areas[j] * f * r2
-        scale[i] = 2.0 / moment if moment > 0.0 else 0.0
-    rate = np.zeros(n)
-    for i in prange(n):
-        total = 0.0
-        for k in range(offsets[i], offsets[i + 1]):
-            j = indices[k]
-            if j == i:
-                continue
-            # the pair weight of the i-j pair must be the same seen from i and from j: use the
-            # mean of both tangent-plane distances' kernel weights
-            fi, _ = _pair_weight(i, j, positions, tangent1, tangent2, support_radius, kind)
-            fj, _ = _pair_weight(j, i, positions, tangent1, tangent2, support_radius, kind)
-            total += areas[j] * (concentration[j] - concentration[i]) * \
-                (scale[i] + scale[j]) * 0.5 * (fi + fj)
-        rate[i] = diffusivity * areas[i] * total
-    return rate
-
-
-@njit(cache=True, inline="always")
-def _pair_weight(i, j, positions, tangent1, tangent2, support_radius, kind):
-    ex = positions[j, 0] - positions[i, 0]
-    ey = positions[j, 1] - positions[i, 1]
-    ez = positions[j, 2] - positions[i, 2]
-    u = ex * tangent1[i, 0] + ey * tangent1[i, 1] + ez * tangent1[i, 2]
-    v = ex * tangent2[i, 0] + ey * tangent2[i, 1] + ez * tangent2[i, 2]
-    r2 = u * u + v * v
-    if r2 <= 0.0:
-        return 0.0, 0.0
-    r = math.sqrt(r2)
-    return -kernel_gradient(kind, 2, r, support_radius) / r, r2
+    exchange = pair_exchange(offsets, indices, pair_weights, areas, np.ones(areas.shape[0]),
+                             concentration[:, None])
+    return diffusivity * exchange[:, 0]
 
 
 def with_concentration(state, concentration: float, support_factor: float = 3.0):
