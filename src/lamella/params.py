@@ -87,7 +87,7 @@ class FilmParameters:
     trouton_viscosity: bool = False
     kernel: KernelKind | str = KernelKind.WENDLAND_C2
     support_factor: float = 3.0
-    background_pressure: float = 0.02
+    background_pressure: float = 0.01
     marangoni_form: MarangoniForm | str = MarangoniForm.SYMMETRIC
     hyperviscosity: float = 0.3
     xsph: float = 0.0

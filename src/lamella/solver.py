@@ -13,7 +13,8 @@ Per step (symplectic Euler: forces from the state at t, then v(t + dt), then x(t
 4. enclosed gas: the implicit excess pressure q of each bubble, a += q / (rho h + m_air) n;
 5. kick: v += dt a (wire particles take their prescribed velocity), obstacle contact;
 6. drift: x += dt v (or the XSPH-smoothed velocity), wire particles to their prescribed place;
-7. transport: surfactant diffusion (conservative pair flux), advected thickness;
+7. transport: surfactant diffusion (conservative pair flux), advected thickness (scaled to the
+   particles' liquid volume with the areas of the new geometry);
 8. checks: non-finite values, speeds above ``max_speed``; a failing step raises
    ``SimulationError`` naming the step, the quantity and the particle, and leaves ``state`` at
    the last good step.
@@ -22,6 +23,7 @@ Per step (symplectic Euler: forces from the state at t, then v(t + dt), then x(t
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -40,13 +42,15 @@ from lamella.physics.surfactant import (
     elasticity,
     surface_tension,
 )
-from lamella.physics.thickness import advect_thickness, xsph_velocity
+from lamella.physics.thickness import advect_thickness, match_volume, xsph_velocity
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import PointSurface
 
 __all__ = ["Boundaries", "Simulation", "SimulationError"]
 
 Motion = Fixed | Translation | Rotation | ScriptedPath
+STAGES = ("forces", "gas", "integrate", "transport", "geometry")
+"""The stages of a step, in order, as ``Simulation.timings`` names them."""
 
 
 class SimulationError(RuntimeError):
@@ -113,6 +117,8 @@ class Simulation:
         self.dt = 0.0
         self.dt_bound = ""
         self.events: dict[str, int] = {"degenerate_frames": 0, "failed_fits": 0, "contacts": 0}
+        self.timings: dict[str, float] = dict.fromkeys(STAGES, 0.0)
+        """Wall time spent in each stage of ``step``, s, accumulated."""
         self.spacing = state.nominal_spacing
         self.support_radius = self.params.support_factor * self.spacing
         self._wire = state.has_flag(ParticleFlag.RIM) | state.has_flag(ParticleFlag.FIXED)
@@ -221,7 +227,9 @@ class Simulation:
         normals = surface.normals
         normal_stress = capillary_pressure(f["tension"], f["kappa"])
         if p.marangoni_form is MarangoniForm.SYMMETRIC:
-            pressure = 2.0 * (p.tension_clean - f["tension"]) + p.background_pressure
+            # reference: the largest tension, so that P >= p_b with a mean close to p_b (the
+            # discrete form's spurious stiffness grows with the mean of P)
+            pressure = 2.0 * (f["tension"].max() - f["tension"]) + p.background_pressure
             acc = pair_pressure_acceleration(
                 surface.neighbors.offsets, surface.neighbors.indices, state.positions,
                 state.volumes, f["thickness"], pressure, state.positions, surface.tangent1,
@@ -264,12 +272,14 @@ class Simulation:
         else:
             bound = "given"
         step = self.steps + 1
+        clock = [time.perf_counter()]
         normals = surface.normals
         rho_h = p.density * f["thickness"]
         inertia = rho_h + p.air_added_mass  # normal inertia per area, kg/m^2
         tangential, an = self._accelerations(surface)
         an = an * rho_h / inertia
         free = ~self._wire
+        clock.append(time.perf_counter())
         for gas in self.gas:
             idx = gas.particles
             areas = f["areas"][idx]
@@ -284,6 +294,7 @@ class Simulation:
             an[idx] += gas.pressure_excess / inertia[idx]
         acceleration = tangential + an[:, None] * normals
         velocities = state.velocities + dt * acceleration
+        clock.append(time.perf_counter())
         if p.hyperviscosity > 0.0:
             velocities -= self._hyperviscous_change(surface, velocities)
         new_time = self.time + dt
@@ -304,14 +315,15 @@ class Simulation:
             drift[self._wire] = wire_v
         positions = state.positions + dt * drift
         positions[self._wire] = wire_x
+        clock.append(time.perf_counter())
         amounts = state.surfactant_amount
         if p.surface_diffusivity > 0.0 and amounts.any():
             amounts = amounts + dt * diffusion_rate(
                 surface.neighbors.offsets, surface.neighbors.indices, surface.pair_weights,
                 f["areas"], f["concentration"], p.surface_diffusivity)
         divergence = surface.divergence(velocities)
-        thickness = advect_thickness(state.thickness, f["thickness"], state.volumes,
-                                     divergence, dt, p.thickness_blend_rate)
+        thickness = advect_thickness(state.thickness, f["thickness"], divergence, dt,
+                                     p.thickness_blend_rate)
         self._check(step, positions, velocities, thickness, amounts)
         new = FilmState(
             positions=positions, velocities=velocities, normals=normals,
@@ -319,7 +331,12 @@ class Simulation:
             surfactant_amount=amounts, flags=state.flags,
             rims=self._moved_rims(new_time), spacing=state.spacing,
         )
+        clock.append(time.perf_counter())
         surface_next = self._geometry_checked(new, step)
+        new.thickness = match_volume(thickness, self._fields["thickness"], new.volumes)
+        clock.append(time.perf_counter())
+        for stage, start, end in zip(STAGES, clock[:-1], clock[1:], strict=True):
+            self.timings[stage] += end - start
         self.state, self._surface = new, surface_next
         self.time = new_time
         self.steps = step

@@ -16,7 +16,7 @@ from numba import njit, prange
 
 from lamella.kernels import kernel_value
 
-__all__ = ["advect_thickness", "projected_density", "xsph_velocity"]
+__all__ = ["advect_thickness", "match_volume", "projected_density", "xsph_velocity"]
 
 
 @njit(cache=True, parallel=True)
@@ -48,22 +48,25 @@ def projected_density(offsets, indices, source_positions, source_volumes, positi
     return out
 
 
-def advect_thickness(advected: np.ndarray, measured: np.ndarray, volumes: np.ndarray,
-                     divergence: np.ndarray, dt: float, blend_rate: float) -> np.ndarray:
-    """The advected thickness after one step, m.
-
-    Dh/Dt = -h div_s(u) integrated exactly over the step (h e^(-dt div u), always positive), then
-    relaxed towards the thickness from the particle distribution at ``blend_rate`` (1/s), then
-    scaled so that sum_i A_i h_i = sum_i V_i (A_i = V_i / measured_i): the liquid volume it
-    describes stays the particles' volume exactly.
+def advect_thickness(advected: np.ndarray, measured: np.ndarray, divergence: np.ndarray,
+                     dt: float, blend_rate: float) -> np.ndarray:
+    """The advected thickness after one step, m: Dh/Dt = -h div_s(u) integrated exactly over the
+    step (h e^(-dt div u), always positive), then relaxed towards the thickness from the
+    particle distribution at ``blend_rate`` (1/s).
 
     Args:
-        advected: h_hat (N,), m. measured: h from sum V W (N,), m. volumes: V (N,), m^3.
-        divergence: div_s(u) (N,), 1/s. dt: s. blend_rate: 1/s.
+        advected: h_hat (N,), m. measured: h from sum V W (N,), m. divergence: div_s(u) (N,),
+        1/s. dt: s. blend_rate: 1/s.
     """
     out = advected * np.exp(-dt * divergence)
     out += min(1.0, dt * blend_rate) * (measured - out)
-    return out * (volumes.sum() / (volumes * out / measured).sum())
+    return out
+
+
+def match_volume(advected: np.ndarray, measured: np.ndarray, volumes: np.ndarray) -> np.ndarray:
+    """``advected`` scaled so that sum_i A_i h_i = sum_i V_i with A_i = V_i / measured_i: the
+    liquid volume the advected thickness describes stays the particles' volume exactly."""
+    return advected * (volumes.sum() / (volumes * advected / measured).sum())
 
 
 @njit(cache=True, parallel=True)

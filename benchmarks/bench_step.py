@@ -1,0 +1,159 @@
+"""Cost of the full film step: bubbles of 10k, 100k and 1M particles, and the validation scenes.
+
+    python benchmarks/bench_step.py --out benchmarks/results/bench_step.json
+
+Each size runs in its own process (peak memory is that size's own): a soap bubble with enclosed
+gas (R = 1 cm... scaled with N at about 27 neighbours, h = 500 nm, default FilmParameters, the
+working surfactant concentration), two warm-up steps, then the median over the timed steps of the
+wall time per step, split by the stages of ``Simulation.timings``, in us per particle per step.
+The validation scenes (the particle counts of tests/validation) report steps and wall time per
+simulated second at their stable dt.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+SIZES = (10_000, 100_000, 1_000_000)
+GAMMA0 = 4.1e-6  # mol/m^2: gamma = 0.03 N/m, E = 0.02 N/m with the default linear law
+
+
+def bubble(count: int):
+    from lamella import sample
+    from lamella.physics.surfactant import with_concentration
+
+    radius = 0.01 * math.sqrt(count / 2827)  # keeps the validation bubble's R / dx = 15 at 2.8k
+    spacing = math.sqrt(4 * math.pi * radius**2 / count)
+    return with_concentration(sample.sphere(radius, spacing, 5e-7, seed=0, jitter=0.1), GAMMA0)
+
+
+def measure(count: int, steps: int) -> dict:
+    import numba
+
+    from lamella.params import FilmParameters
+    from lamella.solver import STAGES, Simulation
+
+    sim = Simulation(bubble(count), FilmParameters(), enclosed="all")
+    for _ in range(2):
+        sim.step()
+    walls, stages = [], {name: [] for name in STAGES}
+    for _ in range(steps):
+        before = dict(sim.timings)
+        start = time.perf_counter()
+        sim.step()
+        walls.append(time.perf_counter() - start)
+        for name in STAGES:
+            stages[name].append(sim.timings[name] - before[name])
+    n = sim.state.count
+    us = statistics.median(walls) / n * 1e6
+    return {
+        "particles": n,
+        "neighbors_per_particle": float(sim._surface.neighbor_counts.mean()),
+        "threads": numba.get_num_threads(),
+        "steps_timed": steps,
+        "us_per_particle_step": us,
+        "s_per_step": statistics.median(walls),
+        "us_per_particle_step_by_stage": {
+            name: statistics.median(v) / n * 1e6 for name, v in stages.items()},
+        "dt_s": sim.dt,
+        "dt_bound": sim.dt_bound,
+        "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    }
+
+
+def validation_scenes(steps: int) -> list[dict]:
+    """Steps and wall time per simulated second of the validation scenes (tests/validation)."""
+    import numpy as np
+
+    from lamella import sample
+    from lamella.params import FilmParameters
+    from lamella.physics.air import bubble_added_mass
+    from lamella.physics.surfactant import with_concentration
+    from lamella.solver import Simulation
+
+    params = FilmParameters()
+    square = with_concentration(sample.square(0.01, 2.5e-4, 5e-7), GAMMA0)
+    jittered = with_concentration(sample.square(0.01, 2.5e-4, 5e-7, seed=5, jitter=0.2), GAMMA0)
+    scenes = {
+        "bubble at rest (#4), R = 1 cm": (bubble(2827), params, "all"),
+        "flexural wave (#5), 1 cm square": (square, params, ()),
+        "l = 2 oscillation without air (#6)": (bubble(2827), params, "all"),
+        "l = 2 oscillation with air (#6)": (bubble(2827), params.replace(
+            air_added_mass=bubble_added_mass(0.01)), "all"),
+        "Marangoni start-up (#7), 1 cm square": (square, params, ()),
+        "jittered flat film (regularity)": (jittered, params, ()),
+    }
+    rows = []
+    for name, (state, p, enclosed) in scenes.items():
+        sim = Simulation(state, p, enclosed=enclosed)
+        sim.step()
+        start, t0 = time.perf_counter(), sim.time
+        for _ in range(steps):
+            sim.step()
+        wall, simulated = time.perf_counter() - start, sim.time - t0
+        rows.append({
+            "scene": name, "particles": sim.state.count, "dt_s": simulated / steps,
+            "dt_bound": sim.dt_bound, "steps_per_simulated_s": steps / simulated,
+            "wall_s_per_simulated_s": wall / simulated,
+            "us_per_particle_step": wall / steps / sim.state.count * 1e6,
+        })
+        assert np.isfinite(wall)
+    return rows
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--out", type=Path, help="write the results here as JSON")
+    parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
+    parser.add_argument("--steps", type=int, default=5)
+    parser.add_argument("--scene-steps", type=int, default=100)
+    parser.add_argument("--one", type=int, help=argparse.SUPPRESS)  # child process: one size
+    args = parser.parse_args()
+    if args.one:
+        print(json.dumps(measure(args.one, args.steps)))
+        return 0
+    results = []
+    for count in args.sizes:
+        child = subprocess.run(
+            [sys.executable, __file__, "--one", str(count), "--steps", str(args.steps)],
+            check=True, capture_output=True, text=True)
+        result = json.loads(child.stdout.strip().splitlines()[-1])
+        results.append(result)
+        stages = ", ".join(f"{k} {v:.2f}" for k, v in
+                           result["us_per_particle_step_by_stage"].items())
+        print(f"N={result['particles']}: {result['us_per_particle_step']:.2f} us/particle/step "
+              f"({result['s_per_step']:.3f} s/step; {stages}); "
+              f"{result['neighbors_per_particle']:.1f} neighbours; peak "
+              f"{result['peak_rss_mib']:.0f} MiB", flush=True)
+    scenes = validation_scenes(args.scene_steps)
+    for row in scenes:
+        print(f"{row['scene']}: N={row['particles']}, dt {row['dt_s']:.3g} s ({row['dt_bound']}),"
+              f" {row['steps_per_simulated_s']:.0f} steps and {row['wall_s_per_simulated_s']:.1f}"
+              f" s wall per simulated second", flush=True)
+    report = {
+        "benchmark": "bench_step",
+        "command": "python benchmarks/bench_step.py --out benchmarks/results/bench_step.json",
+        "date": time.strftime("%Y-%m-%d"),
+        "machine": {"platform": platform.platform(), "processor": platform.processor(),
+                    "cpus": os.cpu_count(), "python": platform.python_version()},
+        "results": results,
+        "validation_scenes": scenes,
+    }
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,81 @@
+"""#6: the l = 2 shape oscillation of a soap bubble against the coupled normal-tangential modes of
+PHYSICS.md 3b, without air and with the air's added mass (potential flow, on normal motion)."""
+
+import numpy as np
+import pytest
+from conftest import (
+    BUBBLE_RADIUS,
+    ELASTICITY,
+    PARAMS,
+    TENSION,
+    THICKNESS,
+    coupled_l2_frequencies,
+    l2_amplitude,
+    soap_bubble,
+)
+from test_flexural_wave import zero_crossings
+
+from lamella.physics.air import bubble_added_mass
+from lamella.solver import Simulation
+
+pytestmark = pytest.mark.slow
+
+FILM_MASS = PARAMS.density * THICKNESS  # kg/m^2
+
+
+def test_coupled_modes_reduce_to_the_membrane_formula_without_elasticity():
+    radius, tension = 0.03, 0.03
+    (low, high), _ = coupled_l2_frequencies(radius, tension, 1e-9, FILM_MASS)
+    membrane = np.sqrt(2 * tension * (2 - 1) * (2 + 2) / (FILM_MASS * radius**2))
+    # without elasticity the normal mode is the membrane's and the tangential one has no stiffness
+    assert abs(high / membrane - 1) < 1e-6
+    assert low < 1e-3 * membrane
+    (low, high), _ = coupled_l2_frequencies(radius, tension, 0.02, FILM_MASS)
+    print(f"\nR = 3 cm, E = 0.02: {low:.1f} and {high:.1f} rad/s (PHYSICS.md: 421.6 and 894.4); "
+          f"membrane {membrane:.1f}")
+    assert abs(low - 421.6) < 0.1 and abs(high - 894.4) < 0.1
+
+
+def eigenmode_bubble(mode, air_mass, amplitude=1e-4):
+    """A bubble displaced along eigenmode ``mode`` (0 low, 1 high), at rest, with its surfactant
+    carried from the undisplaced sphere (so the stretch dilutes it as in the mode)."""
+    omegas, vectors = coupled_l2_frequencies(BUBBLE_RADIUS, TENSION, ELASTICITY, FILM_MASS,
+                                             air_mass)
+    w, v = vectors[:, mode] / vectors[0, mode]
+    state = soap_bubble()
+    x = state.positions
+    r = np.linalg.norm(x, axis=1)
+    cos_t = x[:, 2] / r
+    sin_t = np.sqrt(np.maximum(0.0, 1 - cos_t**2))
+    radial = x / r[:, None]
+    e_theta = np.column_stack([cos_t * x[:, 0] / np.maximum(r * sin_t, 1e-300),
+                               cos_t * x[:, 1] / np.maximum(r * sin_t, 1e-300), -sin_t])
+    p2 = 0.5 * (3 * cos_t**2 - 1)
+    dp2 = -3.0 * cos_t * sin_t  # dP2/dtheta
+    state.positions = x + amplitude * (w * p2[:, None] * radial + v * dp2[:, None] * e_theta)
+    return state, omegas[mode]
+
+
+@pytest.mark.parametrize(
+    ("mode", "with_air"), [(0, False), (1, False), (0, True)],
+    ids=["low mode, no air", "high mode, no air", "low mode, air added mass"],
+)
+def test_l2_frequency(mode, with_air):
+    air = bubble_added_mass(BUBBLE_RADIUS, 2) if with_air else 0.0
+    state, expected = eigenmode_bubble(mode, air)
+    sim = Simulation(state, PARAMS.replace(air_added_mass=air), enclosed="all")
+    period = 2 * np.pi / expected
+    times, signal = [], []
+    while sim.time < 3.2 * period:
+        times.append(sim.time)
+        signal.append(l2_amplitude(sim.state.positions)[1])
+        sim.step()
+    signal = np.asarray(signal) - np.mean(signal)
+    crossings = zero_crossings(times, signal)
+    measured = np.pi / float(np.mean(np.diff(crossings)))
+    print(f"\nl = 2 {'low' if mode == 0 else 'high'} mode, R = {BUBBLE_RADIUS} m, air added mass "
+          f"{air:.4g} kg/m^2 (film {FILM_MASS:.1e}): omega = {measured:.1f} rad/s, expected "
+          f"{expected:.1f} rad/s ({measured / expected - 1:+.2%}; band 5%), {sim.steps} steps, "
+          f"dt set by {sim.dt_bound}")
+    assert len(crossings) >= 5
+    assert abs(measured / expected - 1) < 0.05

@@ -1,0 +1,50 @@
+"""#5: flexural waves on a flat soap film held by a square frame, no air:
+c = sqrt(2 gamma / (rho h)). The fundamental mode of a square membrane of side L has
+omega = c pi sqrt(2) / L."""
+
+import numpy as np
+import pytest
+from conftest import GAMMA0, PARAMS, TENSION, THICKNESS
+
+from lamella import sample
+from lamella.physics.surfactant import with_concentration
+from lamella.solver import Simulation
+from lamella.state import ParticleFlag
+
+pytestmark = pytest.mark.slow
+
+
+def zero_crossings(times, signal):
+    """Times where the signal changes sign, by linear interpolation."""
+    s = np.asarray(signal)
+    k = np.flatnonzero(np.sign(s[:-1]) * np.sign(s[1:]) < 0)
+    return np.asarray(times)[k] - s[k] * (np.asarray(times)[k + 1] - np.asarray(times)[k]) / (
+        s[k + 1] - s[k])
+
+
+def test_flexural_wave_speed_on_a_square_film():
+    side, spacing, amplitude = 0.01, 2.5e-4, 2e-5  # m
+    state = with_concentration(sample.square(side, spacing, THICKNESS), GAMMA0)
+    x, y = state.positions[:, 0], state.positions[:, 1]
+    shape = np.cos(np.pi * x / side) * np.cos(np.pi * y / side)  # zero on the frame
+    free = ~state.has_flag(ParticleFlag.RIM)
+    state.positions[free, 2] = amplitude * shape[free]
+    sim = Simulation(state, PARAMS)
+    times, signal = [], []
+    while sim.time < 4e-3:  # about three periods
+        times.append(sim.time)
+        z = sim.state.positions[:, 2]
+        signal.append(float(np.sum(z * shape) / np.sum(shape * shape)))
+        sim.step()
+    crossings = zero_crossings(times, signal)
+    period = 2.0 * float(np.mean(np.diff(crossings)))
+    speed = 2.0 * np.pi / period * side / (np.pi * np.sqrt(2.0))
+    expected = np.sqrt(2.0 * TENSION / (PARAMS.density * THICKNESS))
+    amplitude_kept = max(abs(np.asarray(signal[len(signal) // 2:]))) / amplitude
+    print(f"\nsquare film {side} m, N = {state.count}, {sim.steps} steps: period "
+          f"{period * 1e3:.4f} ms, wave speed {speed:.4f} m/s, expected sqrt(2 gamma/(rho h)) = "
+          f"{expected:.4f} m/s ({speed / expected - 1:+.2%}; band 5%); amplitude kept over the "
+          f"last half {amplitude_kept:.1%}")
+    assert len(crossings) >= 4
+    assert abs(speed / expected - 1) < 0.05
+    assert amplitude_kept > 0.8
