@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/lamella accuracy
+	$(VENV)/bin/lamella demo
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks

@@ -1,25 +1,53 @@
 """lamella: thin liquid films (soap films, bubbles, wet films) with codimensional SPH, in SI units.
 
 Public API: ``FilmState`` (the particles), ``PointSurface`` (their geometry and surface operators),
-``lamella.sample`` (oriented point sets on simple surfaces), the rims ``CircleRim`` and
-``PolygonRim``, and ``KernelKind``.
+``lamella.sample`` (oriented point sets on simple surfaces), ``Simulation`` with
+``FilmParameters`` and ``Boundaries`` (the dynamics), the rims ``CircleRim`` and ``PolygonRim``,
+wire motions, obstacles, and ``KernelKind``.
 """
 
 from lamella import sample
-from lamella.boundary import CircleRim, PolygonRim
+from lamella.boundary import (
+    BoxObstacle,
+    CircleRim,
+    Fixed,
+    PlaneObstacle,
+    PolygonRim,
+    Rotation,
+    ScriptedPath,
+    SphereObstacle,
+    Translation,
+)
 from lamella.kernels import KernelKind
+from lamella.params import FilmParameters
+from lamella.physics.gas import EnclosedGas
+from lamella.physics.surfactant import with_concentration
+from lamella.solver import Boundaries, Simulation, SimulationError
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import PointSurface
 
 __version__ = "0.1.0.dev0"
 
 __all__ = [
+    "Boundaries",
+    "BoxObstacle",
     "CircleRim",
+    "EnclosedGas",
+    "FilmParameters",
     "FilmState",
+    "Fixed",
     "KernelKind",
     "ParticleFlag",
+    "PlaneObstacle",
     "PointSurface",
     "PolygonRim",
+    "Rotation",
+    "ScriptedPath",
+    "Simulation",
+    "SimulationError",
+    "SphereObstacle",
+    "Translation",
     "__version__",
     "sample",
+    "with_concentration",
 ]

@@ -13,6 +13,15 @@ def _accuracy(_: argparse.Namespace) -> int:
     return 0
 
 
+def _demo(_: argparse.Namespace) -> int:
+    from lamella.accuracy import report
+    from lamella.demo import run
+
+    print(report())
+    print()
+    return run()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with its subcommands."""
     parser = argparse.ArgumentParser(
@@ -26,6 +35,10 @@ def build_parser() -> argparse.ArgumentParser:
         "accuracy", help="measure every surface operator on a sphere and a plane"
     )
     accuracy.set_defaults(run=_accuracy)
+    demo = commands.add_parser(
+        "demo", help="the accuracy report, then a soap bubble ringing in its l = 2 mode"
+    )
+    demo.set_defaults(run=_demo)
     return parser
 
 

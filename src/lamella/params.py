@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import enum
 import math
+import numbers
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -120,13 +121,13 @@ class FilmParameters:
         }
         for name, (op, bound, unit) in rules.items():
             value = getattr(self, name)
-            ok = isinstance(value, int | float) and math.isfinite(value) and (
+            ok = _is_real(value) and math.isfinite(value) and (
                 value > bound if op == ">" else value >= bound)
             if not ok:
                 raise ValueError(f"{name}: {value!r}; allowed: a finite value {op} {bound} {unit}")
-        if not (isinstance(self.courant, int | float) and 0.0 < self.courant <= 1.0):
+        if not (_is_real(self.courant) and 0.0 < self.courant <= 1.0):
             raise ValueError(f"courant: {self.courant!r}; allowed: 0 < courant <= 1")
-        if not (isinstance(self.xsph, int | float) and 0.0 <= self.xsph < 1.0):
+        if not (_is_real(self.xsph) and 0.0 <= self.xsph < 1.0):
             raise ValueError(f"xsph: {self.xsph!r}; allowed: 0 <= xsph < 1")
 
     def replace(self, **changes: object) -> FilmParameters:
@@ -134,3 +135,8 @@ class FilmParameters:
         values = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
         values.update(changes)
         return FilmParameters(**values)  # type: ignore[arg-type]
+
+
+def _is_real(value: object) -> bool:
+    """A real number (NumPy scalars included), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)

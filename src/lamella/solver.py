@@ -23,6 +23,7 @@ Per step (symplectic Euler: forces from the state at t, then v(t + dt), then x(t
 from __future__ import annotations
 
 import math
+import numbers
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -58,7 +59,7 @@ class SimulationError(RuntimeError):
     ``state`` is still the last good one."""
 
     def __init__(self, step: int, quantity: str, particle: int, detail: str) -> None:
-        self.step, self.quantity, self.particle = step, quantity, particle
+        self.step, self.quantity, self.particle, self.detail = step, quantity, particle, detail
         super().__init__(f"step {step}: {quantity} of particle {particle} {detail}; the state "
                          f"of step {step - 1} is kept")
 
@@ -125,8 +126,12 @@ class Simulation:
         self._wire_rest = state.positions[self._wire].copy()
         self._rims_rest = state.rims
         self._last_acceleration = 0.0
-        self._surface = self._geometry(self.state)
-        self._check_concentration(self._fields["concentration"], "surfactant_amount")
+        try:
+            self._surface = self._geometry(self.state, 0)
+        except SimulationError as exc:
+            field = "positions" if exc.quantity == "neighbour count" else "surfactant_amount"
+            raise ValueError(f"{field}: particle {exc.particle}: its {exc.quantity} "
+                             f"{exc.detail}") from None
         if isinstance(enclosed, str):
             if enclosed != "all":
                 raise ValueError(f"enclosed: {enclosed!r}; allowed: 'all' or index arrays")
@@ -136,10 +141,12 @@ class Simulation:
             if isinstance(item, gas_model.EnclosedGas):
                 self.gas.append(item)
                 continue
-            idx = np.asarray(item, dtype=np.int64)
-            if idx.ndim != 1 or idx.size == 0 or idx.min() < 0 or idx.max() >= state.count:
-                raise ValueError(f"enclosed: indices must lie in [0, {state.count}); got "
-                                 f"{idx.size} indices")
+            idx = np.asarray(item)
+            if not np.issubdtype(idx.dtype, np.integer) or idx.ndim != 1 or idx.size == 0 \
+                    or idx.min() < 0 or idx.max() >= state.count:
+                raise ValueError(f"enclosed: {idx.size} values of type {idx.dtype}; allowed: "
+                                 f"integer particle indices in [0, {state.count})")
+            idx = idx.astype(np.int64)
             f = self._fields
             laplace = float(np.sum(2.0 * f["tension"][idx] * f["kappa"][idx] * f["areas"][idx])
                             / np.sum(f["areas"][idx]))
@@ -149,36 +156,42 @@ class Simulation:
 
     # --- geometry and fields ---------------------------------------------------------------
 
-    def _geometry(self, state: FilmState) -> PointSurface:
-        surface = PointSurface(state, self.support_radius, kernel=self.params.kernel)
+    def _geometry(self, state: FilmState, step: int) -> PointSurface:
+        """The surface and fields of ``state``; they replace the current ones only if the state
+        passes the checks (a particle without neighbours, a concentration at the Langmuir
+        saturation, a tension <= 0 raise ``SimulationError`` for ``step``)."""
+        p = self.params
+        surface = PointSurface(state, self.support_radius, kernel=p.kernel)
+        lonely = np.flatnonzero(surface.neighbor_counts <= 1)
+        if lonely.size:
+            raise SimulationError(step, "neighbour count", int(lonely[0]),
+                                  "is 0 (the particle left the film)")
         thickness = surface.thickness()
         areas = state.volumes / thickness
         concentration = state.surfactant_amount / areas
-        p = self.params
+        if p.equation_of_state is EquationOfState.LANGMUIR:
+            over = np.flatnonzero(concentration >= p.saturation_concentration)
+            if over.size:
+                i = int(over[0])
+                raise SimulationError(step, "surfactant concentration", i,
+                                      f"is {concentration[i]:.4g} mol/m^2, at or above the "
+                                      f"Langmuir saturation {p.saturation_concentration:.4g}")
+        tension = surface_tension(concentration, p.equation_of_state, p.tension_clean,
+                                  p.temperature, p.saturation_concentration)
+        slack = np.flatnonzero(tension <= 0.0)
+        if slack.size:
+            i = int(slack[0])
+            raise SimulationError(step, "surface tension", i,
+                                  f"is {tension[i]:.4g} N/m at a concentration of "
+                                  f"{concentration[i]:.4g} mol/m^2; allowed: > 0")
         self._fields = {
             "thickness": thickness,
             "areas": areas,
             "kappa": surface.mean_curvature(),
             "concentration": concentration,
-            "tension": surface_tension(concentration, p.equation_of_state, p.tension_clean,
-                                       p.temperature, p.saturation_concentration),
+            "tension": tension,
         }
-        lonely = np.flatnonzero(surface.neighbor_counts <= 1)
-        if lonely.size:
-            raise SimulationError(self.steps + 1, "neighbour count", int(lonely[0]),
-                                  "is 0 (the particle left the film)")
         return surface
-
-    def _check_concentration(self, concentration: np.ndarray, name: str) -> None:
-        p = self.params
-        if p.equation_of_state is EquationOfState.LANGMUIR:
-            over = np.flatnonzero(concentration >= p.saturation_concentration)
-            if over.size:
-                i = int(over[0])
-                raise ValueError(
-                    f"{name}: particle {i} has a concentration of {concentration[i]:.4g} mol/m^2 "
-                    f"at or above the Langmuir saturation {p.saturation_concentration:.4g}; "
-                    "allowed: below it")
 
     # --- time step --------------------------------------------------------------------------
 
@@ -262,15 +275,16 @@ class Simulation:
 
     def step(self, dt: float | None = None) -> float:
         """Advance one step of ``dt`` s (default: the stable dt); returns the dt taken."""
-        p, state = self.params, self.state
-        surface, f = self._surface, self._fields
         stable, bound = self.stable_dt()
         if dt is None:
-            dt = stable
-        elif not (math.isfinite(dt) and dt > 0.0):
+            return self._step(stable, bound)
+        if not (isinstance(dt, numbers.Real) and math.isfinite(dt) and dt > 0.0):
             raise ValueError(f"dt: {dt!r}; allowed: a finite value > 0 s")
-        else:
-            bound = "given"
+        return self._step(float(dt), "given")
+
+    def _step(self, dt: float, bound: str) -> float:
+        p, state = self.params, self.state
+        surface, f = self._surface, self._fields
         step = self.steps + 1
         clock = [time.perf_counter()]
         normals = surface.normals
@@ -294,6 +308,7 @@ class Simulation:
             an[idx] += gas.pressure_excess / inertia[idx]
         acceleration = tangential + an[:, None] * normals
         velocities = state.velocities + dt * acceleration
+        self._check(step, velocity=velocities)
         clock.append(time.perf_counter())
         if p.hyperviscosity > 0.0:
             velocities -= self._hyperviscous_change(surface, velocities)
@@ -321,10 +336,11 @@ class Simulation:
             amounts = amounts + dt * diffusion_rate(
                 surface.neighbors.offsets, surface.neighbors.indices, surface.pair_weights,
                 f["areas"], f["concentration"], p.surface_diffusivity)
+        self._check(step, velocity=velocities, position=positions, surfactant_amount=amounts)
         divergence = surface.divergence(velocities)
         thickness = advect_thickness(state.thickness, f["thickness"], divergence, dt,
                                      p.thickness_blend_rate)
-        self._check(step, positions, velocities, thickness, amounts)
+        self._check(step, thickness=thickness)
         new = FilmState(
             positions=positions, velocities=velocities, normals=normals,
             tangent1=surface.tangent1, volumes=state.volumes, thickness=thickness,
@@ -332,7 +348,7 @@ class Simulation:
             rims=self._moved_rims(new_time), spacing=state.spacing,
         )
         clock.append(time.perf_counter())
-        surface_next = self._geometry_checked(new, step)
+        surface_next = self._geometry(new, step)
         new.thickness = match_volume(thickness, self._fields["thickness"], new.volumes)
         clock.append(time.perf_counter())
         for stage, start, end in zip(STAGES, clock[:-1], clock[1:], strict=True):
@@ -370,22 +386,6 @@ class Simulation:
         change[self._wire] = 0.0
         return change
 
-    def _geometry_checked(self, new: FilmState, step: int) -> PointSurface:
-        fields_before = self._fields
-        try:
-            surface = self._geometry(new)
-            if self.params.equation_of_state is EquationOfState.LANGMUIR:
-                c = self._fields["concentration"]
-                over = np.flatnonzero(c >= self.params.saturation_concentration)
-                if over.size:
-                    raise SimulationError(step, "surfactant concentration", int(over[0]),
-                                          f"reached {c[over[0]]:.4g} mol/m^2, at or above the "
-                                          "Langmuir saturation")
-        except SimulationError:
-            self._fields = fields_before
-            raise
-        return surface
-
     def _moved_rims(self, time: float):
         motion = self.boundaries.motion
         if isinstance(motion, Fixed) or not self._rims_rest:
@@ -401,34 +401,39 @@ class Simulation:
                 moved.append(PolygonRim(motion.at(rim.vertices, time)[0]))
         return tuple(moved)
 
-    def _check(self, step: int, positions, velocities, thickness, amounts) -> None:
-        for name, values in (("position", positions), ("velocity", velocities),
-                             ("thickness", thickness), ("surfactant amount", amounts)):
+    def _check(self, step: int, **fields: np.ndarray) -> None:
+        """SimulationError for the first non-finite value of the named fields (in the order
+        given) and for a speed above ``max_speed``."""
+        for name, values in fields.items():
             bad = ~np.isfinite(values)
             if bad.any():
                 i = int(np.argwhere(bad)[0][0])
-                raise SimulationError(step, name, i, "is not finite")
-        speed = np.sqrt((velocities**2).sum(axis=1))
-        i = int(np.argmax(speed))
-        if speed[i] > self.params.max_speed:
-            raise SimulationError(step, "speed", i, f"is {speed[i]:.4g} m/s, above max_speed "
-                                  f"{self.params.max_speed} m/s")
+                raise SimulationError(step, name.replace("_", " "), i, "is not finite")
+        if "velocity" in fields:
+            speed = np.sqrt((fields["velocity"] ** 2).sum(axis=1))
+            i = int(np.argmax(speed))
+            if speed[i] > self.params.max_speed:
+                raise SimulationError(step, "speed", i, f"is {speed[i]:.4g} m/s, above "
+                                      f"max_speed {self.params.max_speed} m/s")
 
     def advance(self, duration: float) -> int:
         """Advance by ``duration`` s in stable steps, the last one shortened so that the time
         lands exactly on the current time + ``duration``; returns the number of steps."""
-        if not (math.isfinite(duration) and duration > 0.0):
+        if not (isinstance(duration, numbers.Real) and math.isfinite(duration)
+                and duration > 0.0):
             raise ValueError(f"duration: {duration!r}; allowed: a finite value > 0 s")
         target = self.time + duration
         taken = 0
         while self.time < target:
-            stable, _ = self.stable_dt()
+            stable, bound = self.stable_dt()
             remaining = target - self.time
             if remaining <= stable * (1.0 + 1e-9):
-                self.step(remaining)
+                self._step(remaining, "frame end")
                 self.time = target
-            else:
-                self.step(stable if remaining > 2.0 * stable else 0.5 * remaining)
+            elif remaining > 2.0 * stable:
+                self._step(stable, bound)
+            else:  # split the last two steps evenly rather than leave a sliver
+                self._step(0.5 * remaining, bound)
             taken += 1
         return taken
 
@@ -436,8 +441,9 @@ class Simulation:
         """A damped run before t = 0: velocities decay with ``damping_time`` (s) while the
         particles settle for ``duration`` (s); then velocities, time and step count are reset.
         The film's shape stays as its own forces hold it (gas, wires), and its volume is exact."""
-        if not (math.isfinite(damping_time) and damping_time > 0.0):
-            raise ValueError(f"damping_time: {damping_time!r}; allowed: a finite value > 0 s")
+        for name, value in (("duration", duration), ("damping_time", damping_time)):
+            if not (isinstance(value, numbers.Real) and math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name}: {value!r}; allowed: a finite value > 0 s")
         end = self.time + duration
         while self.time < end:
             dt = self.step()

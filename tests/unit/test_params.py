@@ -131,9 +131,9 @@ def test_unknown_names_list_the_allowed_ones(name, allowed):
 
 
 def test_non_numbers_are_rejected():
-    with pytest.raises(ValueError, match="^density: '1000'"):
+    with pytest.raises(ValueError, match=r"^density: '1000'"):
         FilmParameters(density="1000")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="^courant: None"):
+    with pytest.raises(ValueError, match=r"^courant: None"):
         FilmParameters(courant=None)  # type: ignore[arg-type]
 
 
@@ -157,9 +157,9 @@ def test_replace_returns_a_checked_copy():
     for f in dataclasses.fields(p):
         if f.name not in ("density", "equation_of_state", "gravity"):
             assert getattr(q, f.name) == getattr(p, f.name), f.name
-    with pytest.raises(ValueError, match="^density:"):
+    with pytest.raises(ValueError, match=r"^density:"):
         p.replace(density=-1.0)
-    with pytest.raises(ValueError, match="^courant:"):
+    with pytest.raises(ValueError, match=r"^courant:"):
         p.replace(courant=1.5)
     with pytest.raises(TypeError):
         p.replace(no_such_parameter=1.0)

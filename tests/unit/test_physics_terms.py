@@ -1,6 +1,7 @@
 """The closed-form physics terms: equations of state and elasticity, air added mass, enclosed
 gas (volume, equilibrium, implicit pressure), advected thickness, surfactant set-up, XSPH."""
 
+import itertools
 import math
 
 import numpy as np
@@ -85,7 +86,7 @@ def test_bubble_added_mass_bad_input(kwargs, name):
 
 @pytest.mark.parametrize("k", [0.0, -1.0, math.inf, math.nan])
 def test_flat_film_added_mass_bad_wavenumber(k):
-    with pytest.raises(ValueError, match="^wavenumber:"):
+    with pytest.raises(ValueError, match=r"^wavenumber:"):
         flat_film_added_mass(k)
 
 
@@ -117,7 +118,7 @@ def test_at_equilibrium(k):
     assert gas.pressure_excess == q
     assert gas.constant == pytest.approx((P_OUT + q) * volume**k, rel=1e-14)
     assert gas.adiabatic_index == k and gas.outside_pressure == P_OUT
-    with pytest.raises(ValueError, match="^particles:"):  # inward normals: negative volume
+    with pytest.raises(ValueError, match=r"^particles:"):  # inward normals: negative volume
         EnclosedGas.at_equilibrium(idx, state.positions, -state.normals, areas, q, P_OUT, k)
 
 
@@ -170,25 +171,25 @@ def test_more_compliance_means_a_smaller_pressure_rise(k):
     predicted = V0 * (1 - 1e-3)
     pressures = [gas.solve(predicted, K) for K in (0.0, 1e-12, 1e-10, 1e-8)]
     assert pressures[0] > Q0
-    assert all(a > b for a, b in zip(pressures, pressures[1:], strict=False))
+    assert all(a > b for a, b in itertools.pairwise(pressures))
 
 
 @pytest.mark.parametrize("particles", [np.arange(3), np.arange(0), np.arange(8).reshape(2, 4)],
                          ids=["3", "0", "2-d"])
 def test_gas_needs_four_particles(particles):
-    with pytest.raises(ValueError, match="^particles:"):
+    with pytest.raises(ValueError, match=r"^particles:"):
         EnclosedGas(particles)
 
 
 @pytest.mark.parametrize("k", [0.9, 0.0, 1.7, 2.0, math.nan])
 def test_gas_adiabatic_index_range(k):
-    with pytest.raises(ValueError, match="^adiabatic_index:"):
+    with pytest.raises(ValueError, match=r"^adiabatic_index:"):
         EnclosedGas(np.arange(4), adiabatic_index=k)
 
 
 @pytest.mark.parametrize("p", [0.0, -1.0, math.nan])
 def test_gas_outside_pressure_positive(p):
-    with pytest.raises(ValueError, match="^outside_pressure:"):
+    with pytest.raises(ValueError, match=r"^outside_pressure:"):
         EnclosedGas(np.arange(4), outside_pressure=p)
 
 
@@ -282,7 +283,7 @@ def test_with_concentration_is_uniform_over_the_measured_areas(state):
 
 @pytest.mark.parametrize("value", [-1e-6, math.nan, math.inf])
 def test_with_concentration_bad_value(value):
-    with pytest.raises(ValueError, match="^concentration:"):
+    with pytest.raises(ValueError, match=r"^concentration:"):
         with_concentration(sample.square(0.01, 1e-3), value)
 
 

@@ -10,6 +10,8 @@ matters (PHYSICS.md 3b).
 
 from __future__ import annotations
 
+import numbers
+
 from lamella._validate import positive
 
 __all__ = ["AIR_DENSITY", "bubble_added_mass", "flat_film_added_mass"]
@@ -21,8 +23,9 @@ def bubble_added_mass(radius: float, degree: int = 2, air_density: float = AIR_D
     """rho_air R (1/(l + 1) + 1/l), kg/m^2, for shape mode ``degree`` l >= 1 of a bubble of
     ``radius`` R (m)."""
     radius = positive("radius", radius, "m")
-    if not (isinstance(degree, int) and degree >= 1):
+    if isinstance(degree, bool) or not (isinstance(degree, numbers.Integral) and degree >= 1):
         raise ValueError(f"degree: {degree!r}; allowed: an integer >= 1")
+    degree = int(degree)
     return positive("air_density", air_density, "kg/m^3") * radius * (
         1.0 / (degree + 1) + 1.0 / degree)
 

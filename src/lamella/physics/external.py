@@ -1,7 +1,9 @@
 """External accelerations: gravity, and a hook for scene forces (pokes, wind, rotating gravity).
 
 A scene force is a callable ``force(time, state) -> (N, 3)`` returning an acceleration in m/s^2
-(time in s, state the ``FilmState`` at the start of the step); it is added to gravity.
+(time in s, state the ``FilmState`` at the start of the step); it is added to gravity. A wrong
+shape is a ValueError; a non-finite value surfaces as the solver's ``SimulationError`` for the
+particle it hits.
 """
 
 from __future__ import annotations
@@ -23,8 +25,8 @@ def external_acceleration(gravity: tuple[float, float, float], forces: tuple[Ext
     total = np.broadcast_to(np.asarray(gravity, dtype=np.float64), (state.count, 3)).copy()
     for force in forces:
         extra = np.asarray(force(time, state), dtype=np.float64)
-        if extra.shape != (state.count, 3) or not np.all(np.isfinite(extra)):
-            raise ValueError(f"external force {force!r}: returned shape {extra.shape} or "
-                             f"non-finite values; allowed: finite ({state.count}, 3) m/s^2")
+        if extra.shape != (state.count, 3):
+            raise ValueError(f"external force {force!r}: returned shape {extra.shape}; "
+                             f"allowed: ({state.count}, 3) m/s^2")
         total += extra
     return total

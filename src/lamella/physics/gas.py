@@ -81,21 +81,38 @@ class EnclosedGas:
         return gas
 
     def solve(self, volume_predicted: float, compliance: float) -> float:
-        """q with (p_out + q) (V* + K q)^k = C, Pa; V* (m^3) and K (m^3/Pa) as in the module doc."""
+        """q with (p_out + q) (V* + K q)^k = C, Pa; V* (m^3) and K (m^3/Pa) as in the module doc.
+
+        The left side grows monotonically in q where both factors are positive, so the root is
+        unique there: in closed form (without cancellation) for k = 1, else by Newton's method
+        safeguarded by bisection inside that bracket.
+        """
         p_out, c, k = self.outside_pressure, self.constant, self.adiabatic_index
         if compliance <= 0.0:
             return c / volume_predicted**k - p_out
+        b = volume_predicted + compliance * p_out
+        disc = b * b - 4.0 * compliance * (p_out * volume_predicted - c)
+        root = 2.0 * (c - p_out * volume_predicted) / (b + math.sqrt(max(disc, 0.0)))
         if k == 1.0:
-            b = volume_predicted + compliance * p_out
-            disc = b * b - 4.0 * compliance * (p_out * volume_predicted - c)
-            return (-b + math.sqrt(max(disc, 0.0))) / (2.0 * compliance)
-        q = c / volume_predicted**k - p_out
-        for _ in range(50):
+            return root
+
+        def residual(q: float) -> tuple[float, float]:
             v = volume_predicted + compliance * q
-            g = (p_out + q) * v**k - c
-            dg = v**k + (p_out + q) * k * v ** (k - 1.0) * compliance
-            step = g / dg
-            q -= step
-            if abs(step) <= 1e-13 * (p_out + abs(q)):
+            return (p_out + q) * v**k - c, v**k + (p_out + q) * k * v ** (k - 1.0) * compliance
+
+        lo = max(-p_out, -volume_predicted / compliance)
+        hi = max(root, 1.0)
+        while residual(hi)[0] < 0.0:
+            hi = 2.0 * hi + p_out
+        q = min(max(root, lo), hi)
+        for _ in range(200):
+            g, dg = residual(q)
+            if abs(g) <= 1e-14 * c:
                 break
+            if g > 0.0:
+                hi = q
+            else:
+                lo = q
+            step = q - g / dg
+            q = step if lo < step < hi else 0.5 * (lo + hi)
         return q
