@@ -23,6 +23,7 @@ test: $(STAMP) lint
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_core.py --out benchmarks/results/bench_core.json
+	$(PY) benchmarks/bench_step.py --out benchmarks/results/bench_step.json
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info .pytest_cache

@@ -72,16 +72,20 @@ class CircleRim:
 
 @dataclass(frozen=True, eq=False)
 class PolygonRim:
-    """A closed polygonal wire through ``vertices`` (K, 3), m (the last vertex joins the first)."""
+    """A polygonal wire through ``vertices`` (K, 3), m: closed (the last vertex joins the
+    first) or an open polyline."""
 
     vertices: np.ndarray
+    closed: bool = True
 
     def __post_init__(self) -> None:
         vertices = as_array("vertices", self.vertices, ndim=2, width=3)
         require_finite("vertices", vertices)
-        if vertices.shape[0] < 3:
-            raise ValueError(f"vertices: {vertices.shape[0]} given; allowed: >= 3")
-        edges = np.roll(vertices, -1, axis=0) - vertices
+        least = 3 if self.closed else 2
+        if vertices.shape[0] < least:
+            raise ValueError(f"vertices: {vertices.shape[0]} given; allowed: >= {least}")
+        edges = (np.roll(vertices, -1, axis=0) if self.closed else vertices[1:]) - vertices[
+            : None if self.closed else -1]
         if np.linalg.norm(edges, axis=1).min() == 0.0:
             raise ValueError("vertices: two consecutive vertices coincide; allowed: distinct")
         object.__setattr__(self, "vertices", vertices)
@@ -104,10 +108,12 @@ def _edge_foot(positions, i, vertices, a, b):
 
 
 @njit(cache=True)
-def _polygon_ghosts(positions, volumes, vertices, support_radius, on_wire):
-    """Image-method ghosts of a polygon wire (see ``mirror_ghosts``): count, then fill."""
+def _polygon_ghosts(positions, volumes, vertices, closed, support_radius, on_wire):
+    """Image-method ghosts of a polygon wire (see ``mirror_ghosts``): count, then fill. An open
+    polyline has no closing edge and no corner ghosts at its two ends."""
     n = positions.shape[0]
     count = vertices.shape[0]
+    edges = count if closed else count - 1
     total = 0
     x = np.empty((0, 3))
     v = np.empty(0)
@@ -120,8 +126,10 @@ def _polygon_ghosts(positions, volumes, vertices, support_radius, on_wire):
             total = 0
         for i in range(n):
             for k in range(count):
-                t, d, fx, fy, fz = _edge_foot(positions, i, vertices, k, (k + 1) % count)
-                if 0.0 <= t <= 1.0 and on_wire < d < support_radius:
+                t = d = fx = fy = fz = 0.0
+                if k < edges:
+                    t, d, fx, fy, fz = _edge_foot(positions, i, vertices, k, (k + 1) % count)
+                if k < edges and 0.0 <= t <= 1.0 and on_wire < d < support_radius:
                     if fill:
                         x[total, 0] = 2.0 * fx - positions[i, 0]
                         x[total, 1] = 2.0 * fy - positions[i, 1]
@@ -129,7 +137,7 @@ def _polygon_ghosts(positions, volumes, vertices, support_radius, on_wire):
                         v[total] = volumes[i]
                         src[total] = i
                     total += 1
-                if d <= on_wire:
+                if d <= on_wire or (not closed and k == 0):
                     continue
                 _, d_before, _, _, _ = _edge_foot(positions, i, vertices, (k - 1) % count, k)
                 cx = positions[i, 0] - vertices[k, 0]
@@ -189,7 +197,8 @@ def mirror_ghosts(
             kd = geodesic * distance[near]
             add(near, nearest, (1.0 + kd) / np.maximum(1.0 - kd, _MIN_AREA_RATIO_DENOMINATOR))
             continue
-        x, v, src = _polygon_ghosts(positions, volumes, rim.vertices, support_radius, on_wire)
+        x, v, src = _polygon_ghosts(positions, volumes, rim.vertices, rim.closed, support_radius,
+                                    on_wire)
         ghost_x.append(x)
         ghost_v.append(v)
         source.append(src)

@@ -30,13 +30,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lamella.boundary import Fixed, Obstacle, Rotation, ScriptedPath, Translation
-from lamella.operators import pair_exchange
+from lamella.boundary import (
+    CircleRim,
+    Fixed,
+    Obstacle,
+    PolygonRim,
+    Rotation,
+    ScriptedPath,
+    Translation,
+)
 from lamella.params import FilmParameters, MarangoniForm
 from lamella.physics import gas as gas_model
 from lamella.physics.capillary import capillary_pressure
 from lamella.physics.external import ExternalForce, external_acceleration
 from lamella.physics.marangoni import pair_pressure_acceleration
+from lamella.physics.pressure import thickness_capillary_acceleration, thickness_capillary_bound
 from lamella.physics.surfactant import (
     EquationOfState,
     diffusion_rate,
@@ -44,10 +52,11 @@ from lamella.physics.surfactant import (
     surface_tension,
 )
 from lamella.physics.thickness import advect_thickness, match_volume, xsph_velocity
+from lamella.physics.viscosity import hyperviscous_change, mass_laplacian, trouton_acceleration
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import PointSurface
 
-__all__ = ["Boundaries", "Simulation", "SimulationError"]
+__all__ = ["Boundaries", "Simulation", "SimulationError", "Wire"]
 
 Motion = Fixed | Translation | Rotation | ScriptedPath
 STAGES = ("forces", "gas", "integrate", "transport", "geometry")
@@ -64,12 +73,31 @@ class SimulationError(RuntimeError):
                          f"of step {step - 1} is kept")
 
 
+@dataclass(frozen=True, eq=False)
+class Wire:
+    """A wire: the particles on it, how it moves, and the state's rims that move with it.
+
+    Attributes:
+        particles: indices of the particles on the wire (their positions at t = 0 are the rest
+            positions of the motion).
+        motion: ``Fixed()``, ``Translation``, ``Rotation`` or ``ScriptedPath``.
+        rims: indices into ``FilmState.rims`` of the wire's geometry (for the rim ghosts).
+    """
+
+    particles: np.ndarray
+    motion: Motion = field(default_factory=Fixed)
+    rims: tuple[int, ...] = ()
+
+
 @dataclass
 class Boundaries:
     """What holds and pushes the film.
 
     Attributes:
-        motion: how the wire particles (``ParticleFlag.RIM``) and the state's rims move.
+        motion: how all wire particles (``ParticleFlag.RIM`` or ``FIXED``) and the state's rims
+            move, when ``wires`` is empty.
+        wires: wires moving each their own way (two rings pulled apart); wire particles in no
+            listed wire stay fixed.
         obstacles: analytic solids the particles cannot enter (free slip).
         forces: scene forces, ``force(time, state) -> (N, 3)`` accelerations in m/s^2.
         contact_margin: distance from an obstacle at which contact starts, m (default: half the
@@ -77,6 +105,7 @@ class Boundaries:
     """
 
     motion: Motion = field(default_factory=Fixed)
+    wires: tuple[Wire, ...] = ()
     obstacles: tuple[Obstacle, ...] = ()
     forces: tuple[ExternalForce, ...] = ()
     contact_margin: float | None = None
@@ -123,7 +152,7 @@ class Simulation:
         self.spacing = state.nominal_spacing
         self.support_radius = self.params.support_factor * self.spacing
         self._wire = state.has_flag(ParticleFlag.RIM) | state.has_flag(ParticleFlag.FIXED)
-        self._wire_rest = state.positions[self._wire].copy()
+        self._wires = self._resolve_wires(state)
         self._rims_rest = state.rims
         self._last_acceleration = 0.0
         try:
@@ -216,8 +245,8 @@ class Simulation:
         if self._last_acceleration > 0.0:
             bounds["force"] = math.sqrt(dx / self._last_acceleration)
         if p.thickness_capillarity:
-            omega_per_k2 = math.sqrt(f["tension"].max() / (2.0 * p.density))
-            bounds["thickness_capillarity"] = 2.0 * dx * dx / (math.pi**2 * omega_per_k2)
+            bounds["thickness_capillarity"] = thickness_capillary_bound(
+                dx, float(f["tension"].max()), p.density)
         return bounds
 
     def stable_dt(self) -> tuple[float, str]:
@@ -260,13 +289,12 @@ class Simulation:
             acc = (2.0 / rho_h)[:, None] * surface.gradient(f["tension"])
         nu = p.viscosity / p.density + p.artificial_viscosity
         if nu > 0.0:
-            acc += nu * self._mass_laplacian(surface, state.velocities)
+            acc += nu * mass_laplacian(surface, f["thickness"], f["areas"], state.velocities)
         if p.trouton_viscosity:
-            div = surface.divergence(state.velocities)
-            acc += 4.0 * p.viscosity / p.density * surface.gradient(div)
+            acc += trouton_acceleration(surface, state.velocities, p.viscosity, p.density)
         if p.thickness_capillarity:
-            acc += (f["tension"] / (2.0 * p.density))[:, None] * surface.gradient(
-                surface.laplacian(f["thickness"]))
+            acc += thickness_capillary_acceleration(surface, f["tension"], f["thickness"],
+                                                    p.density)
         acc += external_acceleration(p.gravity, self.boundaries.forces, self.time, state)
         # split: the normal part feels the air's added mass as well
         an = np.einsum("ij,ij->i", acc, normals) + normal_stress / rho_h
@@ -311,9 +339,12 @@ class Simulation:
         self._check(step, velocity=velocities)
         clock.append(time.perf_counter())
         if p.hyperviscosity > 0.0:
-            velocities -= self._hyperviscous_change(surface, velocities)
+            change = hyperviscous_change(surface, f["thickness"], f["areas"], velocities,
+                                         p.hyperviscosity, self.spacing)
+            change[self._wire] = 0.0
+            velocities -= change
         new_time = self.time + dt
-        wire_x, wire_v = self.boundaries.motion.at(self._wire_rest, new_time)
+        wire_x, wire_v = self._wire_kinematics(new_time)
         velocities[self._wire] = wire_v
         margin = (0.5 * self.spacing if self.boundaries.contact_margin is None
                   else self.boundaries.contact_margin)
@@ -364,41 +395,49 @@ class Simulation:
         self.events["contacts"] += contacts
         return dt
 
-    def _mass_laplacian(self, surface: PointSurface, values: np.ndarray) -> np.ndarray:
-        """LB of the columns of ``values`` (N, m) in the momentum-conserving pair form
-        (``operators.pair_exchange`` with thickness weights, divided by h_i A_i): sum_i m_i
-        times it vanishes exactly over a film's particles. Units of values / m^2."""
-        f = self._fields
-        exchange = pair_exchange(surface.neighbors.offsets, surface.neighbors.indices,
-                                 surface.pair_weights, f["areas"], f["thickness"], values)
-        return exchange / (f["thickness"] * f["areas"])[:, None]
+    def _resolve_wires(self, state: FilmState) -> list[tuple[np.ndarray, np.ndarray, Motion]]:
+        """(indices among the wire particles, rest positions, motion) per wire."""
+        on_wire = np.flatnonzero(self._wire)
+        slot = np.full(state.count, -1)
+        slot[on_wire] = np.arange(on_wire.size)
+        wires = self.boundaries.wires or (
+            Wire(on_wire, self.boundaries.motion, tuple(range(len(state.rims)))),)
+        resolved = []
+        for k, wire in enumerate(wires):
+            idx = np.asarray(wire.particles)
+            if not np.issubdtype(idx.dtype, np.integer) or idx.ndim != 1 or (
+                    idx.size and (idx.min() < 0 or idx.max() >= state.count
+                                  or (slot[idx] < 0).any())):
+                raise ValueError(f"wires[{k}].particles: allowed: indices of particles flagged "
+                                 "RIM or FIXED")
+            bad = [r for r in wire.rims if not 0 <= r < len(state.rims)]
+            if bad:
+                raise ValueError(f"wires[{k}].rims: {bad}; allowed: indices into the "
+                                 f"{len(state.rims)} rims of the state")
+            resolved.append((slot[idx], state.positions[idx].copy(), wire.motion))
+        self._rim_motion = {r: wire.motion for wire in wires for r in wire.rims}
+        self._wire_rest = state.positions[on_wire].copy()
+        return resolved
 
-    def _hyperviscous_change(self, surface: PointSurface, velocities: np.ndarray) -> np.ndarray:
-        """eps (dx / pi)^4 P L(L(P v)) with P the tangent projector and L the momentum-conserving
-        pair Laplacian (exactly conserving on a flat film): per step, it removes the
-        fraction eps of a grid-scale tangential mode (wavelength 2 dx) and (2 dx / lambda)^4 eps
-        of a mode of wavelength lambda."""
-        normals = surface.normals
-        tangential = velocities - np.einsum("ij,ij->i", velocities, normals)[:, None] * normals
-        change = self._mass_laplacian(surface, self._mass_laplacian(surface, tangential))
-        change -= np.einsum("ij,ij->i", change, normals)[:, None] * normals
-        change *= self.params.hyperviscosity * (self.spacing / math.pi) ** 4
-        change[self._wire] = 0.0
-        return change
+    def _wire_kinematics(self, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """Positions (m) and velocities (m/s) of all wire particles at ``time``."""
+        x = self._wire_rest.copy()
+        v = np.zeros_like(x)
+        for slots, rest, motion in self._wires:
+            x[slots], v[slots] = motion.at(rest, time)
+        return x, v
 
     def _moved_rims(self, time: float):
-        motion = self.boundaries.motion
-        if isinstance(motion, Fixed) or not self._rims_rest:
-            return self._rims_rest
-        from lamella.boundary import CircleRim, PolygonRim
-
         moved = []
-        for rim in self._rims_rest:
-            if isinstance(rim, CircleRim):
+        for k, rim in enumerate(self._rims_rest):
+            motion = self._rim_motion.get(k)
+            if motion is None or isinstance(motion, Fixed):
+                moved.append(rim)
+            elif isinstance(rim, CircleRim):
                 x, _ = motion.at(np.array([rim.center, rim.center + rim.axis]), time)
                 moved.append(CircleRim(x[0], rim.radius, x[1] - x[0]))
-            elif isinstance(rim, PolygonRim):
-                moved.append(PolygonRim(motion.at(rim.vertices, time)[0]))
+            else:
+                moved.append(PolygonRim(motion.at(rim.vertices, time)[0], rim.closed))
         return tuple(moved)
 
     def _check(self, step: int, **fields: np.ndarray) -> None:

@@ -269,3 +269,61 @@ def test_falling_bubble_does_not_enter_a_sphere_obstacle():
     assert distance.min() > -margin
     assert sim.diagnostics()["events"]["contacts"] > 0
     assert sim.state.positions[:, 2].mean() < -1e-3  # it did fall
+
+
+# --- open polylines and several wires ---------------------------------------------------------
+
+
+def test_open_polyline_compensates_only_along_its_edges():
+    from lamella import PointSurface, PolygonRim
+    from lamella.state import FilmState
+
+    state = sample.square(0.01, 2.5e-4, 5e-7)
+    half = 0.005
+    bottom = PolygonRim(np.array([[-half, -half, 0.0], [half, -half, 0.0]]), closed=False)
+    held = FilmState(**{**{k: getattr(state, k) for k in (
+        "positions", "velocities", "normals", "tangent1", "volumes", "thickness",
+        "surfactant_amount", "flags")}, "rims": (bottom,), "spacing": state.spacing})
+    surface = PointSurface(held)
+    h = surface.thickness() / 5e-7 - 1
+    x, y = state.positions[:, 0], state.positions[:, 1]
+    middle = np.abs(x) < half - surface.support_radius
+    bottom_row = middle & np.isclose(y, -half)
+    top_row = middle & np.isclose(y, half)
+    assert np.abs(h[bottom_row]).max() < 0.01  # compensated along the polyline
+    assert np.all(h[top_row] < -0.2)  # no wire there: the raw rim deficit stays
+    with pytest.raises(ValueError, match="vertices"):
+        PolygonRim(np.zeros((1, 3)), closed=False)
+
+
+def test_two_wires_move_each_their_own_way():
+    from lamella.solver import Wire
+
+    state = sample.catenoid(0.01, 0.008, 5e-4, 5e-7)
+    rim = state.has_flag(ParticleFlag.RIM)
+    z = state.positions[:, 2]
+    lower = np.flatnonzero(rim & (z < 0))
+    upper = np.flatnonzero(rim & (z > 0))
+    # rims are ordered as the sampler made them: find which ring is which by its centre
+    lower_rim = int(np.argmin([r.center[2] for r in state.rims]))
+    upper_rim = 1 - lower_rim
+    speed = 0.02  # m/s
+    wires = (Wire(lower, Translation((0.0, 0.0, -speed)), (lower_rim,)),
+             Wire(upper, Translation((0.0, 0.0, speed)), (upper_rim,)))
+    sim = Simulation(state, boundaries=Boundaries(wires=wires))
+    for _ in range(5):
+        sim.step()
+    t = sim.time
+    assert np.allclose(sim.state.positions[lower, 2], state.positions[lower, 2] - speed * t,
+                       rtol=0, atol=1e-15)
+    assert np.allclose(sim.state.positions[upper, 2], state.positions[upper, 2] + speed * t,
+                       rtol=0, atol=1e-15)
+    assert np.allclose(sim.state.velocities[upper], [0.0, 0.0, speed])
+    moved = {k: r.center[2] for k, r in enumerate(sim.state.rims)}
+    assert moved[upper_rim] == pytest.approx(state.rims[upper_rim].center[2] + speed * t)
+    assert moved[lower_rim] == pytest.approx(state.rims[lower_rim].center[2] - speed * t)
+    with pytest.raises(ValueError, match=r"wires\[0\]\.particles"):
+        Simulation(state, boundaries=Boundaries(wires=(Wire(np.array([0, 1, 2]) + 10_000_000),)))
+    free = np.flatnonzero(~rim)[:3]
+    with pytest.raises(ValueError, match=r"wires\[0\]\.particles"):
+        Simulation(state, boundaries=Boundaries(wires=(Wire(free),)))
