@@ -22,7 +22,7 @@ from lamella.kernels import KernelKind
 from lamella.params import FilmParameters
 from lamella.physics.gas import EnclosedGas
 from lamella.physics.surfactant import with_concentration
-from lamella.solver import Boundaries, Simulation, SimulationError
+from lamella.solver import Boundaries, Simulation, SimulationError, Wire
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import PointSurface
 
@@ -47,6 +47,7 @@ __all__ = [
     "SimulationError",
     "SphereObstacle",
     "Translation",
+    "Wire",
     "__version__",
     "sample",
     "with_concentration",
