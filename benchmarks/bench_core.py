@@ -15,14 +15,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import platform
 import resource
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
+
+from _harness import run_child, write_report
 
 SIZES = (10_000, 100_000, 1_000_000)
 CORE_PASSES = ("neighbors", "frames", "tangential_filter", "thickness", "curvature_fit")
@@ -124,27 +123,13 @@ def main() -> int:
         return 0
     results = []
     for count in args.sizes:
-        child = subprocess.run(
-            [sys.executable, __file__, "--one", str(count), "--repeats", str(args.repeats)],
-            check=True, capture_output=True, text=True,
-        )
-        result = json.loads(child.stdout.strip().splitlines()[-1])
+        result = run_child(__file__, count, "--repeats", str(args.repeats))
         results.append(result)
         passes = ", ".join(f"{k} {v:.0f}" for k, v in result["ns_per_particle"].items())
         print(f"N={count}: core {result['core_ns_per_particle']:.0f} ns/particle "
               f"({passes}); {result['neighbors_per_particle']:.1f} neighbours; "
               f"peak {result['peak_rss_mib']:.0f} MiB; {result['threads']} threads", flush=True)
-    report = {
-        "benchmark": "bench_core",
-        "command": "python benchmarks/bench_core.py --out benchmarks/results/bench_core.json",
-        "date": time.strftime("%Y-%m-%d"),
-        "machine": {"platform": platform.platform(), "processor": platform.processor(),
-                    "cpus": os.cpu_count(), "python": platform.python_version()},
-        "results": results,
-    }
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(report, indent=2) + "\n")
+    write_report("bench_core", args.out, results=results)
     return 0
 
 

@@ -15,14 +15,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import platform
 import resource
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
+
+from _harness import run_child, write_report
 
 SIZES = (10_000, 100_000, 1_000_000)
 GAMMA0 = 4.1e-6  # mol/m^2: gamma = 0.03 N/m, E = 0.02 N/m with the default linear law
@@ -124,10 +123,7 @@ def main() -> int:
         return 0
     results = []
     for count in args.sizes:
-        child = subprocess.run(
-            [sys.executable, __file__, "--one", str(count), "--steps", str(args.steps)],
-            check=True, capture_output=True, text=True)
-        result = json.loads(child.stdout.strip().splitlines()[-1])
+        result = run_child(__file__, count, "--steps", str(args.steps))
         results.append(result)
         stages = ", ".join(f"{k} {v:.2f}" for k, v in
                            result["us_per_particle_step_by_stage"].items())
@@ -140,18 +136,7 @@ def main() -> int:
         print(f"{row['scene']}: N={row['particles']}, dt {row['dt_s']:.3g} s ({row['dt_bound']}),"
               f" {row['steps_per_simulated_s']:.0f} steps and {row['wall_s_per_simulated_s']:.1f}"
               f" s wall per simulated second", flush=True)
-    report = {
-        "benchmark": "bench_step",
-        "command": "python benchmarks/bench_step.py --out benchmarks/results/bench_step.json",
-        "date": time.strftime("%Y-%m-%d"),
-        "machine": {"platform": platform.platform(), "processor": platform.processor(),
-                    "cpus": os.cpu_count(), "python": platform.python_version()},
-        "results": results,
-        "validation_scenes": scenes,
-    }
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(report, indent=2) + "\n")
+    write_report("bench_step", args.out, results=results, validation_scenes=scenes)
     return 0
 
 

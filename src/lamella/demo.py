@@ -10,6 +10,7 @@ import time
 import numpy as np
 
 from lamella import sample
+from lamella.analytic import coupled_shape_modes, shape_amplitude, shape_mode_displacement
 from lamella.params import FilmParameters
 from lamella.physics.air import bubble_added_mass
 from lamella.physics.surfactant import GAS_CONSTANT, with_concentration
@@ -20,42 +21,16 @@ THICKNESS = 5e-7  # m
 CONCENTRATION = 4.1e-6  # mol/m^2
 
 
-def l2_modes(radius: float, tension: float, elasticity: float, film: float, air: float):
-    """Frequencies (rad/s) and (normal, tangential) eigenvectors of the l = 2 modes."""
-    big_l = 6.0
-    stiffness = np.array([[2 * tension * 4 + 4 * elasticity, -2 * elasticity * big_l],
-                          [-2 * elasticity * big_l, elasticity * big_l**2]]) / radius**2
-    values, vectors = np.linalg.eig(np.linalg.solve(np.diag([film + air, film * big_l]),
-                                                    stiffness))
-    order = np.argsort(values.real)
-    return np.sqrt(values.real[order]), vectors.real[:, order]
-
-
-def shape_amplitude(positions: np.ndarray) -> float:
-    """The P_2 coefficient of r(theta) - mean r, m."""
-    offset = positions - positions.mean(axis=0)
-    r = np.linalg.norm(offset, axis=1)
-    p2 = 0.5 * (3 * (offset[:, 2] / r) ** 2 - 1)
-    return float(np.sum((r - r.mean()) * p2) / np.sum(p2 * p2))
-
-
 def run(periods: float = 2.5, spacing: float = RADIUS / 15, amplitude: float = 1e-4) -> int:
     params = FilmParameters(air_added_mass=bubble_added_mass(RADIUS))
     tension = params.tension_clean - GAS_CONSTANT * params.temperature * CONCENTRATION
     elasticity = 2 * GAS_CONSTANT * params.temperature * CONCENTRATION
-    omegas, vectors = l2_modes(RADIUS, tension, elasticity, params.density * THICKNESS,
-                               params.air_added_mass)
+    omegas, vectors = coupled_shape_modes(RADIUS, tension, elasticity,
+                                          params.density * THICKNESS, params.air_added_mass)
     w, v = vectors[:, 0] / vectors[0, 0]
+    # the surfactant is set on the sphere first, so that the mode's stretch dilutes it
     state = with_concentration(sample.sphere(RADIUS, spacing, THICKNESS), CONCENTRATION)
-    x = state.positions
-    r = np.linalg.norm(x, axis=1)
-    cos_t = x[:, 2] / r
-    sin_t = np.sqrt(np.maximum(0.0, 1 - cos_t**2))
-    rho = np.maximum(r * sin_t, 1e-300)
-    e_theta = np.column_stack([cos_t * x[:, 0] / rho, cos_t * x[:, 1] / rho, -sin_t])
-    p2 = 0.5 * (3 * cos_t**2 - 1)
-    state.positions = x + amplitude * (w * p2[:, None] * x / r[:, None]
-                                       + v * (-3 * cos_t * sin_t)[:, None] * e_theta)
+    state.positions = state.positions + shape_mode_displacement(state.positions, w, v, amplitude)
     sim = Simulation(state, params, enclosed="all")
     print(f"lamella demo: a {RADIUS * 100:.0f} cm soap bubble, {state.count} particles, "
           f"h = {THICKNESS * 1e9:.0f} nm, gamma = {tension:.3f} N/m, E = {elasticity:.3f} N/m, "
@@ -65,7 +40,7 @@ def run(periods: float = 2.5, spacing: float = RADIUS / 15, amplitude: float = 1
     next_report = 0.0
     while sim.time < periods * period:
         times.append(sim.time)
-        signal.append(shape_amplitude(sim.state.positions))
+        signal.append(shape_amplitude(sim.state.positions)[1])
         if sim.time >= next_report:
             d = sim.diagnostics()
             print(f"  t = {sim.time * 1e3:6.2f} ms  step {d['steps']:4d}  l=2 shape "

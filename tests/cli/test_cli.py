@@ -29,3 +29,14 @@ def test_unknown_command_exits_with_usage(capsys):
         main(["fly"])
     assert exc.value.code == 2
     assert "invalid choice" in capsys.readouterr().err
+
+
+def test_demo_rings_a_bubble(capsys):
+    from lamella.demo import run
+
+    assert run(periods=1.2, spacing=0.01 / 8) == 0
+    out = capsys.readouterr().out
+    assert "measured omega" in out and "theory" in out
+    measured = float(out.split("measured omega ")[1].split()[0])
+    theory = float(out.split("theory ")[1].split()[0])
+    assert abs(measured / theory - 1) < 0.1  # a coarse, short run: the right tone

@@ -6,9 +6,9 @@ GAMMA0 = 4.1e-6 mol/m^2 the tension is gamma = 0.03 N/m per face and the film el
 E = 2 R T Gamma = 0.020 N/m (PHYSICS.md 3b). Films are 500 nm thick.
 """
 
-import numpy as np
 
 from lamella import sample
+from lamella.analytic import coupled_shape_modes, shape_amplitude
 from lamella.params import FilmParameters
 from lamella.physics.surfactant import GAS_CONSTANT, with_concentration
 
@@ -26,28 +26,9 @@ def soap_bubble(spacing=BUBBLE_SPACING, radius=BUBBLE_RADIUS, **kwargs):
     return with_concentration(sample.sphere(radius, spacing, THICKNESS, **kwargs), GAMMA0)
 
 
-def l2_amplitude(positions: np.ndarray) -> tuple[float, float]:
-    """Mean radius (m) and the P_2 coefficient of r(theta) - r_mean (m) of a near-sphere, from
-    the particles' current directions (an Eulerian shape measure)."""
-    centre = positions.mean(axis=0)
-    offset = positions - centre
-    r = np.linalg.norm(offset, axis=1)
-    p2 = 0.5 * (3.0 * (offset[:, 2] / r) ** 2 - 1.0)
-    mean = r.mean()
-    return float(mean), float(np.sum((r - mean) * p2) / np.sum(p2 * p2))
+l2_amplitude = shape_amplitude
 
 
 def coupled_l2_frequencies(radius, tension, elasticity, film_mass, air_mass=0.0, degree=2):
-    """omega (rad/s) of the two coupled normal-tangential shape modes of a bubble (PHYSICS.md 3b):
-    K = [[T0 (l-1)(l+2) + 4E, -2 E L], [-2 E L, E L^2]] / R^2, M = diag(m_n, m_t L), with
-    T0 = 2 gamma, L = l (l + 1), m_n = rho h + m_air (the air moves with normal motion only) and
-    m_t = rho h. Returns the frequencies (low, high) and the eigenvectors (w, v) as columns."""
-    t0, big_l = 2.0 * tension, degree * (degree + 1)
-    stiffness = np.array([
-        [t0 * (degree - 1) * (degree + 2) + 4 * elasticity, -2 * elasticity * big_l],
-        [-2 * elasticity * big_l, elasticity * big_l**2],
-    ]) / radius**2
-    mass = np.diag([film_mass + air_mass, film_mass * big_l])
-    values, vectors = np.linalg.eig(np.linalg.solve(mass, stiffness))
-    order = np.argsort(values.real)
-    return np.sqrt(values.real[order]), vectors.real[:, order]
+    """The coupled shape modes of ``lamella.analytic`` (PHYSICS.md 3b, normal-only air mass)."""
+    return coupled_shape_modes(radius, tension, elasticity, film_mass, air_mass, degree)

@@ -15,6 +15,7 @@ from conftest import (
 )
 from test_flexural_wave import zero_crossings
 
+from lamella.analytic import shape_mode_displacement
 from lamella.physics.air import bubble_added_mass
 from lamella.solver import Simulation
 
@@ -43,16 +44,7 @@ def eigenmode_bubble(mode, air_mass, amplitude=1e-4):
                                              air_mass)
     w, v = vectors[:, mode] / vectors[0, mode]
     state = soap_bubble()
-    x = state.positions
-    r = np.linalg.norm(x, axis=1)
-    cos_t = x[:, 2] / r
-    sin_t = np.sqrt(np.maximum(0.0, 1 - cos_t**2))
-    radial = x / r[:, None]
-    e_theta = np.column_stack([cos_t * x[:, 0] / np.maximum(r * sin_t, 1e-300),
-                               cos_t * x[:, 1] / np.maximum(r * sin_t, 1e-300), -sin_t])
-    p2 = 0.5 * (3 * cos_t**2 - 1)
-    dp2 = -3.0 * cos_t * sin_t  # dP2/dtheta
-    state.positions = x + amplitude * (w * p2[:, None] * radial + v * dp2[:, None] * e_theta)
+    state.positions = state.positions + shape_mode_displacement(state.positions, w, v, amplitude)
     return state, omegas[mode]
 
 

@@ -1,0 +1,60 @@
+"""Analytic references the validation tests and the demo compare against.
+
+Bubble shape modes with elasticity couple normal and tangential motion (PHYSICS.md 3b): for a
+degree-l mode with normal displacement a w Y_l and tangential displacement a v R grad_s(Y_l), the
+area strain is a (2 w - L v) Y_l / R and
+
+    K = [[T0 (l-1)(l+2) + 4 E, -2 E L], [-2 E L, E L^2]] / R^2,   M = diag(m_n, m_t L),
+
+with T0 = 2 gamma (N/m), E the film elasticity (N/m), L = l (l + 1), m_n = rho h + m_air (the
+air's added mass moves with normal motion only) and m_t = rho h (kg/m^2); omega^2 = eig(M^-1 K).
+Without elasticity the normal mode is the membrane's, omega^2 = 2 gamma (l-1)(l+2) / (m_n R^2).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["coupled_shape_modes", "shape_amplitude", "shape_mode_displacement"]
+
+
+def coupled_shape_modes(radius: float, tension: float, elasticity: float, film_mass: float,
+                        air_mass: float = 0.0, degree: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """omega (rad/s) of the two coupled modes, low then high, and their eigenvectors (w, v) as
+    columns; radius in m, tension and elasticity in N/m, masses per area in kg/m^2."""
+    t0, big_l = 2.0 * tension, degree * (degree + 1)
+    stiffness = np.array([
+        [t0 * (degree - 1) * (degree + 2) + 4 * elasticity, -2 * elasticity * big_l],
+        [-2 * elasticity * big_l, elasticity * big_l**2],
+    ]) / radius**2
+    mass = np.diag([film_mass + air_mass, film_mass * big_l])
+    values, vectors = np.linalg.eig(np.linalg.solve(mass, stiffness))
+    order = np.argsort(values.real)
+    return np.sqrt(np.maximum(values.real[order], 0.0)), vectors.real[:, order]
+
+
+def shape_mode_displacement(positions: np.ndarray, normal: float, tangential: float,
+                            amplitude: float) -> np.ndarray:
+    """The l = 2 displacement a (w P2 r_hat + v dP2/dtheta e_theta) (m, (N, 3)) of points on a
+    sphere centred at the origin, with (w, v) = (``normal``, ``tangential``), a = ``amplitude``
+    (m) and theta measured from +z."""
+    r = np.linalg.norm(positions, axis=1)
+    cos_t = positions[:, 2] / r
+    sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t**2))
+    rho = np.maximum(r * sin_t, 1e-300)
+    e_theta = np.column_stack([cos_t * positions[:, 0] / rho, cos_t * positions[:, 1] / rho,
+                               -sin_t])
+    p2 = 0.5 * (3.0 * cos_t**2 - 1.0)
+    dp2 = -3.0 * cos_t * sin_t
+    return amplitude * (normal * p2[:, None] * positions / r[:, None]
+                        + tangential * dp2[:, None] * e_theta)
+
+
+def shape_amplitude(positions: np.ndarray) -> tuple[float, float]:
+    """Mean radius (m) and the P_2 coefficient of r(theta) - mean r (m) of a near-sphere, from
+    the particles' current directions about their centroid (an Eulerian shape measure)."""
+    offset = positions - positions.mean(axis=0)
+    r = np.linalg.norm(offset, axis=1)
+    p2 = 0.5 * (3.0 * (offset[:, 2] / r) ** 2 - 1.0)
+    mean = r.mean()
+    return float(mean), float(np.sum((r - mean) * p2) / np.sum(p2 * p2))
