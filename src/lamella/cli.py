@@ -1,51 +1,197 @@
-"""The ``lamella`` command line (also ``python -m lamella``)."""
+"""The ``lamella`` command line (also ``python -m lamella``).
+
+Exit codes: 0 success, 2 bad input (scene, options, output folder, checkpoint), 1 a failure
+during the run (the run went unstable, a file could not be written), 130 Ctrl-C (after writing a
+checkpoint). Errors are one message without a traceback unless ``--debug`` is given.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+class BadInput(Exception):
+    """A usage error of the command line (exit 2)."""
+
+
+def _overrides(pairs: list[str]) -> dict:
+    from lamella.scene.load import parse_override
+
+    return dict(parse_override(p) for p in pairs or ())
+
+
+def _run(args: argparse.Namespace) -> int:
+    from lamella.runner import run
+    from lamella.scene import load_scene
+
+    if args.threads is not None:
+        import numba
+
+        if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
+            raise BadInput(f"--threads {args.threads}: allowed 1 to "
+                           f"{numba.config.NUMBA_NUM_THREADS}")
+        numba.set_num_threads(args.threads)
+    if args.frames is not None and args.frames < 1:
+        raise BadInput(f"--frames {args.frames}: allowed >= 1")
+    scene = load_scene(args.scene, _overrides(args.set))
+    out = Path(args.out) if args.out else Path("runs") / scene.scene.name
+    if not args.quiet:
+        print(f"lamella: {scene.scene.name} -> {out}", file=sys.stderr)
+    try:
+        record = run(scene, out, args.frames, resume=args.resume, overwrite=args.overwrite,
+                     quiet=args.quiet, diagnostics=args.diagnostics, scene_source=args.scene)
+    except KeyboardInterrupt:
+        print(f"\nlamella: interrupted; checkpoint written in {out / 'checkpoints'}; continue "
+              f"with: lamella run {args.scene} --out {out} --resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if not args.quiet:
+        last = record["frames"][-1]
+        print(f"lamella: {len(record['frames']) - 1} frames, t = {last['time']:.6g} s, "
+              f"{last['steps']} steps; files in {out}: film.pvd (ParaView), film.usdc "
+              "(Blender, Houdini), frames/, checkpoints/, run.json", file=sys.stderr)
+    return EXIT_OK
+
+
+def _scenes(_: argparse.Namespace) -> int:
+    from lamella.scene import load_scene, preset_names
+
+    for name in preset_names():
+        info = load_scene(name).scene
+        status = "" if info.status == "complete" else f" [{info.status}]"
+        print(f"{name:32s} {info.description}{status}")
+    return EXIT_OK
+
+
+def _schema(_: argparse.Namespace) -> int:
+    from lamella.scene.schema import Scene
+
+    print(json.dumps(Scene.model_json_schema(), indent=2))
+    return EXIT_OK
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from lamella.scene import load_scene
+
+    scene = load_scene(args.file, _overrides(args.set))
+    print(f"{args.file}: valid scene {scene.scene.name!r} ({scene.geometry.kind}, "
+          f"spacing {scene.geometry.spacing} m, {scene.output.frames} frames of "
+          f"{scene.output.frame_time} s)")
+    return EXIT_OK
+
+
+def _info(args: argparse.Namespace) -> int:
+    folder = Path(args.run_dir)
+    try:
+        record = json.loads((folder / "run.json").read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise BadInput(f"{folder}: not a run folder ({exc})") from None
+    frames = record.get("frames", [])
+    last = frames[-1] if frames else {}
+    print(f"run folder {folder}")
+    print(f"  scene        {record['scene']['scene']['name']} ({record.get('scene_source', '')})")
+    print(f"  status       {record.get('status')}, lamella {record.get('lamella_version')}")
+    print(f"  frames       {len(frames)} (0 to {last.get('frame')}), t = {last.get('time')} s, "
+          f"{last.get('steps')} steps")
+    print(f"  particles    {last.get('particle_count')}")
+    print(f"  checkpoints  {record.get('checkpoints')}")
+    count = len(list((folder / "frames").glob("*.vtp")))
+    print(f"  files        film.pvd, film.usdc, frames/*.vtp ({count}), run.json")
+    return EXIT_OK
 
 
 def _accuracy(_: argparse.Namespace) -> int:
     from lamella.accuracy import report
 
     print(report())
-    return 0
+    return EXIT_OK
 
 
-def _demo(_: argparse.Namespace) -> int:
+def _demo(args: argparse.Namespace) -> int:
     from lamella.accuracy import report
     from lamella.demo import run
 
     print(report())
     print()
-    return run()
+    return run(out_dir=Path(args.out))
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with its subcommands."""
-    parser = argparse.ArgumentParser(
-        prog="lamella", description="Thin liquid films with codimensional SPH, in SI units."
-    )
     from lamella import __version__
 
+    parser = argparse.ArgumentParser(
+        prog="lamella", description="Thin liquid films with codimensional SPH, in SI units.")
     parser.add_argument("--version", action="version", version=f"lamella {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    accuracy = commands.add_parser(
+
+    run = commands.add_parser("run", help="run a preset or a scene file into a run folder")
+    run.add_argument("scene", help="a preset name (see 'lamella scenes') or a .toml file")
+    run.add_argument("--frames", type=int, help="frames to write (default: the scene's)")
+    run.add_argument("--out", help="run folder (default: runs/<scene name>)")
+    run.add_argument("--set", action="append", metavar="KEY.PATH=VALUE",
+                     help="override a scene value, e.g. --set solver.courant=0.5")
+    run.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+    run.add_argument("--overwrite", action="store_true", help="replace a run in --out")
+    run.add_argument("--threads", type=int, help="Numba threads")
+    run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument("--diagnostics", action="store_true", help="a diagnostics line per frame")
+    run.set_defaults(handler=_run)
+
+    commands.add_parser("scenes", help="list the presets").set_defaults(handler=_scenes)
+    commands.add_parser("schema", help="print the scene JSON Schema").set_defaults(
+        handler=_schema)
+    validate = commands.add_parser("validate", help="check a scene file")
+    validate.add_argument("file")
+    validate.add_argument("--set", action="append", metavar="KEY.PATH=VALUE")
+    validate.set_defaults(handler=_validate)
+    info = commands.add_parser("info", help="what a run folder holds")
+    info.add_argument("run_dir")
+    info.set_defaults(handler=_info)
+    commands.add_parser(
         "accuracy", help="measure every surface operator on a sphere and a plane"
-    )
-    accuracy.set_defaults(run=_accuracy)
+    ).set_defaults(handler=_accuracy)
     demo = commands.add_parser(
-        "demo", help="the accuracy report, then a soap bubble ringing in its l = 2 mode"
-    )
-    demo.set_defaults(run=_demo)
+        "demo", help="the accuracy report, then the oscillating bubble into a run folder")
+    demo.add_argument("--out", default="runs/demo", help="run folder (default: runs/demo)")
+    demo.set_defaults(handler=_demo)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
-    args = build_parser().parse_args(argv)
-    return int(args.run(args))
+    from lamella.runner import CheckpointError, RunFolderError
+    from lamella.scene.load import SceneError
+    from lamella.solver import SimulationError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args))
+    except (BadInput, SceneError, RunFolderError, CheckpointError) as exc:
+        if args.debug:
+            raise
+        print(f"lamella: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except SimulationError as exc:
+        if args.debug:
+            raise
+        print(f"lamella: the run failed: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
+    except OSError as exc:
+        if args.debug:
+            raise
+        print(f"lamella: cannot write: {exc}; the last complete frame and checkpoint are "
+              "kept", file=sys.stderr)
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        print("\nlamella: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -1,54 +1,52 @@
-"""``lamella demo``: a soap bubble rings. A 1 cm bubble (500 nm, gamma 0.03 N/m, E 0.02 N/m,
-with the air's added mass) starts in its lowest l = 2 shape mode; the run prints its shape,
-pressure and speed, then the measured frequency against the coupled normal-tangential theory."""
+"""``lamella demo`` (``make demo``): the ``oscillating_bubble`` preset into a run folder. A 1 cm
+soap bubble (500 nm, gamma 0.03 N/m, E 0.02 N/m, with the air's added mass) starts in its lowest
+l = 2 shape mode; the demo prints the measured frequency against the coupled normal-tangential
+theory, then where the files are and how to open them."""
 
 from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 
-from lamella import sample
-from lamella.analytic import coupled_shape_modes, shape_amplitude, shape_mode_displacement
-from lamella.params import FilmParameters
-from lamella.physics.air import bubble_added_mass
-from lamella.physics.surfactant import GAS_CONSTANT, with_concentration
-from lamella.solver import Simulation
-
-RADIUS = 0.01  # m
-THICKNESS = 5e-7  # m
-CONCENTRATION = 4.1e-6  # mol/m^2
+from lamella.analytic import coupled_shape_modes, shape_amplitude
+from lamella.runner import run as run_scene
+from lamella.scene import load_scene
+from lamella.scene.builders import _air_mass, _working_point
 
 
-def run(periods: float = 2.5, spacing: float = RADIUS / 15, amplitude: float = 1e-4) -> int:
-    params = FilmParameters(air_added_mass=bubble_added_mass(RADIUS))
-    tension = params.tension_clean - GAS_CONSTANT * params.temperature * CONCENTRATION
-    elasticity = 2 * GAS_CONSTANT * params.temperature * CONCENTRATION
-    omegas, vectors = coupled_shape_modes(RADIUS, tension, elasticity,
-                                          params.density * THICKNESS, params.air_added_mass)
-    w, v = vectors[:, 0] / vectors[0, 0]
-    # the surfactant is set on the sphere first, so that the mode's stretch dilutes it
-    state = with_concentration(sample.sphere(RADIUS, spacing, THICKNESS), CONCENTRATION)
-    state.positions = state.positions + shape_mode_displacement(state.positions, w, v, amplitude)
-    sim = Simulation(state, params, enclosed="all")
-    print(f"lamella demo: a {RADIUS * 100:.0f} cm soap bubble, {state.count} particles, "
-          f"h = {THICKNESS * 1e9:.0f} nm, gamma = {tension:.3f} N/m, E = {elasticity:.3f} N/m, "
-          f"air added mass {params.air_added_mass:.4f} kg/m^2")
-    period = 2 * math.pi / omegas[0]
-    times, signal, start = [], [], time.perf_counter()
-    next_report = 0.0
-    while sim.time < periods * period:
+def run(out_dir: str | Path = "runs/demo", periods: float = 2.5, spacing: float | None = None,
+        frame_time: float = 5e-4) -> int:
+    """Run the demo into ``out_dir`` (replacing an earlier demo there); returns 0."""
+    overrides: dict = {"output.frame_time": frame_time}
+    if spacing is not None:
+        overrides["geometry.spacing"] = spacing
+    scene = load_scene("oscillating_bubble", overrides)
+    tension, modulus = _working_point(scene)
+    omegas, _ = coupled_shape_modes(scene.geometry.radius, tension, modulus,
+                                    scene.fluid.density * scene.film.thickness, _air_mass(scene))
+    frames = math.ceil(periods * 2 * math.pi / omegas[0] / frame_time)
+    print(f"lamella demo: {scene.scene.description}; R = {scene.geometry.radius} m, "
+          f"h = {scene.film.thickness * 1e9:.0f} nm, gamma = {tension:.3f} N/m, "
+          f"E = {modulus:.3f} N/m; {frames} frames of {frame_time * 1e3:g} ms", flush=True)
+    times, signal = [], []
+
+    def sample(frame: int, sim) -> None:
         times.append(sim.time)
         signal.append(shape_amplitude(sim.state.positions)[1])
-        if sim.time >= next_report:
+        if frame % 10 == 0:
             d = sim.diagnostics()
-            print(f"  t = {sim.time * 1e3:6.2f} ms  step {d['steps']:4d}  l=2 shape "
-                  f"{signal[-1] * 1e6:+7.2f} um  p_in - p_out {d['gas_pressure_excess'][0]:.3f} "
-                  f"Pa  max speed {d['max_speed'] * 1e3:6.2f} mm/s  dt {d['dt'] * 1e6:.1f} us "
-                  f"({d['dt_bound']})", flush=True)
-            next_report += period / 8
-        sim.step()
+            print(f"  frame {frame:3d}  t = {sim.time * 1e3:6.2f} ms  l=2 shape "
+                  f"{signal[-1] * 1e6:+7.1f} um  p_in - p_out "
+                  f"{d['gas_pressure_excess'][0]:.3f} Pa  max speed {d['max_speed'] * 1e3:6.1f} "
+                  f"mm/s  {d['particle_count']} particles", flush=True)
+
+    start = time.perf_counter()
+    out = Path(out_dir)
+    run_scene(scene, out, frames, overwrite=True, on_frame=sample,
+              scene_source="oscillating_bubble")
     s = np.asarray(signal) - np.mean(signal)
     k = np.flatnonzero(np.sign(s[:-1]) * np.sign(s[1:]) < 0)
     t = np.asarray(times)
@@ -56,6 +54,11 @@ def run(periods: float = 2.5, spacing: float = RADIUS / 15, amplitude: float = 1
     measured = math.pi / float(np.mean(np.diff(crossings)))
     print(f"measured omega {measured:.1f} rad/s, theory {omegas[0]:.1f} rad/s "
           f"({measured / omegas[0] - 1:+.2%}); Laplace pressure 4 gamma/R = "
-          f"{4 * tension / RADIUS:.3f} Pa; {sim.steps} steps in "
-          f"{time.perf_counter() - start:.1f} s")
+          f"{4 * tension / scene.geometry.radius:.3f} Pa; {time.perf_counter() - start:.1f} s")
+    print(f"files in {out.resolve()}:\n"
+          f"  film.pvd    ParaView: File > Open, then Apply (point data: thickness_nm, ...)\n"
+          f"  film.usdc   Blender: File > Import > Universal Scene Description; Houdini: "
+          f"File > Import or a USD Import LOP\n"
+          f"  frames/     one .vtp per frame; checkpoints/ to resume; run.json the record\n"
+          f"  lamella info {out}")
     return 0

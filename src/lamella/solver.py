@@ -123,6 +123,9 @@ class Simulation:
             indices starts at rest with its Laplace pressure q = 2 <gamma kappa>.
         outside_pressure: p_out around the bubbles, Pa.
         adiabatic_index: 1 for isothermal gas, 1.4 for adiabatic air.
+        gas_reference: point of the gas volume's divergence theorem, m (on the wall for a half
+            bubble; default the particles' centroid).
+        seed: seed of ``rng``, the random stream of stochastic scene forces (checkpointed).
     """
 
     def __init__(
@@ -134,6 +137,8 @@ class Simulation:
         enclosed: str | Sequence[np.ndarray | gas_model.EnclosedGas] = (),
         outside_pressure: float = gas_model.ATMOSPHERE,
         adiabatic_index: float = 1.0,
+        gas_reference: np.ndarray | None = None,
+        seed: int = 0,
     ) -> None:
         if not isinstance(state, FilmState):
             raise ValueError(f"state: {type(state).__name__}; allowed: a lamella.FilmState")
@@ -147,6 +152,7 @@ class Simulation:
         self.dt = 0.0
         self.dt_bound = ""
         self.events: dict[str, int] = {"degenerate_frames": 0, "failed_fits": 0, "contacts": 0}
+        self.rng = np.random.default_rng(seed)
         self.timings: dict[str, float] = dict.fromkeys(STAGES, 0.0)
         """Wall time spent in each stage of ``step``, s, accumulated."""
         self.spacing = state.nominal_spacing
@@ -181,7 +187,14 @@ class Simulation:
                             / np.sum(f["areas"][idx]))
             self.gas.append(gas_model.EnclosedGas.at_equilibrium(
                 idx, state.positions, self._surface.normals, f["areas"], laplace,
-                outside_pressure, adiabatic_index))
+                outside_pressure, adiabatic_index, gas_reference))
+
+    @classmethod
+    def from_scene(cls, scene) -> Simulation:
+        """The simulation of a validated ``lamella.scene.Scene`` (``lamella.load_scene``)."""
+        from lamella.scene.builders import build_simulation
+
+        return build_simulation(scene)
 
     # --- geometry and fields ---------------------------------------------------------------
 
@@ -326,7 +339,8 @@ class Simulation:
             idx = gas.particles
             areas = f["areas"][idx]
             vn = np.einsum("ij,ij->i", state.velocities[idx], normals[idx]) + dt * an[idx]
-            volume = gas_model.gas_volume(state.positions[idx], normals[idx], areas)
+            volume = gas_model.gas_volume(state.positions[idx], normals[idx], areas,
+                                          gas.reference)
             mass = inertia[idx] * areas
             moving = free[idx]
             predicted = volume + dt * float(areas @ vn)

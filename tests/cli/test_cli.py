@@ -31,12 +31,13 @@ def test_unknown_command_exits_with_usage(capsys):
     assert "invalid choice" in capsys.readouterr().err
 
 
-def test_demo_rings_a_bubble(capsys):
+def test_demo_rings_a_bubble(capsys, tmp_path):
     from lamella.demo import run
 
-    assert run(periods=1.2, spacing=0.01 / 8) == 0
+    assert run(tmp_path / "demo", periods=1.2, spacing=0.01 / 8) == 0
     out = capsys.readouterr().out
     assert "measured omega" in out and "theory" in out
     measured = float(out.split("measured omega ")[1].split()[0])
     theory = float(out.split("theory ")[1].split()[0])
     assert abs(measured / theory - 1) < 0.1  # a coarse, short run: the right tone
+    assert (tmp_path / "demo" / "film.pvd").is_file() and "film.usdc" in out

@@ -9,12 +9,13 @@ particle it hits.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
 from lamella.state import FilmState
 
-__all__ = ["ExternalForce", "external_acceleration"]
+__all__ = ["ExternalForce", "Poke", "external_acceleration"]
 
 ExternalForce = Callable[[float, FilmState], np.ndarray]
 
@@ -30,3 +31,23 @@ def external_acceleration(gravity: tuple[float, float, float], forces: tuple[Ext
                              f"allowed: ({state.count}, 3) m/s^2")
         total += extra
     return total
+
+
+@dataclass(frozen=True)
+class Poke:
+    """A Gaussian push: acceleration a0 exp(-|x - c|^2 / r^2) for time <= t < time + duration.
+
+    Attributes: time and duration in s, center (3,) in m, radius in m, acceleration (3,) m/s^2.
+    """
+
+    time: float
+    duration: float
+    center: tuple[float, float, float]
+    radius: float
+    acceleration: tuple[float, float, float]
+
+    def __call__(self, time: float, state: FilmState) -> np.ndarray:
+        if not self.time <= time < self.time + self.duration:
+            return np.zeros((state.count, 3))
+        d2 = ((state.positions - np.asarray(self.center)) ** 2).sum(axis=1)
+        return np.exp(-d2 / self.radius**2)[:, None] * np.asarray(self.acceleration)

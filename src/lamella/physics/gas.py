@@ -28,9 +28,13 @@ __all__ = ["EnclosedGas", "gas_volume"]
 ATMOSPHERE = 101_325.0  # Pa
 
 
-def gas_volume(positions: np.ndarray, normals: np.ndarray, areas: np.ndarray) -> float:
-    """Volume enclosed by a closed film, m^3 (positive with outward normals)."""
-    centre = positions.mean(axis=0)
+def gas_volume(positions: np.ndarray, normals: np.ndarray, areas: np.ndarray,
+               reference: np.ndarray | None = None) -> float:
+    """Volume enclosed by a closed film, m^3 (positive with outward normals), by the divergence
+    theorem about ``reference`` (m; default the particles' centroid). A film closed by a plane
+    wall (a half bubble) encloses the right volume when the reference lies on the wall: the wall
+    adds (x - c) . n = 0."""
+    centre = positions.mean(axis=0) if reference is None else reference
     return float(np.einsum("ij,ij->i", positions - centre, normals) @ areas / 3.0)
 
 
@@ -45,6 +49,7 @@ class EnclosedGas:
         adiabatic_index: k = 1 (isothermal, default) or the gas's heat-capacity ratio (1.4 air).
         pressure_excess: q = p_in - p_out of the last step, Pa.
         volume: V of the last step, m^3.
+        reference: point of the divergence theorem, m (None: the particles' centroid).
     """
 
     particles: np.ndarray
@@ -53,12 +58,15 @@ class EnclosedGas:
     adiabatic_index: float = 1.0
     pressure_excess: float = 0.0
     volume: float = 0.0
+    reference: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.particles = np.asarray(self.particles, dtype=np.int64)
         if self.particles.ndim != 1 or self.particles.size < 4:
             raise ValueError(f"particles: {self.particles.size} given; allowed: >= 4 indices")
         self.outside_pressure = positive("outside_pressure", self.outside_pressure, "Pa")
+        if self.reference is not None:
+            self.reference = np.asarray(self.reference, dtype=np.float64).reshape(3)
         if not 1.0 <= self.adiabatic_index <= 5.0 / 3.0:
             raise ValueError(f"adiabatic_index: {self.adiabatic_index!r}; allowed: 1 to 5/3")
 
@@ -66,12 +74,14 @@ class EnclosedGas:
     def at_equilibrium(cls, particles: np.ndarray, positions: np.ndarray, normals: np.ndarray,
                        areas: np.ndarray, pressure_excess: float,
                        outside_pressure: float = ATMOSPHERE,
-                       adiabatic_index: float = 1.0) -> EnclosedGas:
+                       adiabatic_index: float = 1.0,
+                       reference: np.ndarray | None = None) -> EnclosedGas:
         """Gas filling the film's current volume at p_out + ``pressure_excess`` (Pa), e.g. the
         Laplace pressure 4 gamma / R of a bubble at rest."""
-        gas = cls(particles, outside_pressure, adiabatic_index=adiabatic_index)
+        gas = cls(particles, outside_pressure, adiabatic_index=adiabatic_index,
+                  reference=reference)
         idx = gas.particles
-        volume = gas_volume(positions[idx], normals[idx], areas[idx])
+        volume = gas_volume(positions[idx], normals[idx], areas[idx], gas.reference)
         if not volume > 0.0:
             raise ValueError(f"particles: they enclose a volume of {volume!r} m^3; allowed: > 0 "
                              "(a closed film with outward normals)")

@@ -1,0 +1,305 @@
+"""USD output: one time-sampled ``.usdc`` file holding a particle film as ``UsdGeom.Points``.
+
+The stage has up axis Z and metersPerUnit 1 (positions in m), one ``Points`` prim at
+``/film/particles`` (``/film`` is the default prim), and time code = frame number, with
+``timeCodesPerSecond`` = ``framesPerSecond`` = the output frame rate. Every frame authors time
+samples of ``points``, ``normals``, ``velocities`` (m/s), ``widths`` (diameters, m), ``extent``
+and one vertex-interpolated primvar per extra array; the particle count may change from frame
+to frame. A primvar missing from a frame is blocked at that time, so that no stale array of
+the wrong length is held over. USD stores 32-bit floats, so values round to float32.
+
+The stage lives in memory; ``save`` rewrites the whole file atomically (a reader never sees a
+half-written file, and a crash leaves the last saved version).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import os
+from pathlib import Path
+
+import numpy as np
+from pxr import Sdf, Tf, Usd, UsdGeom, Vt
+
+from lamella.io.atomic import atomic_path
+
+__all__ = ["PARTICLES_PATH", "UsdPointsWriter", "read_usd_frames"]
+
+PARTICLES_PATH = "/film/particles"
+"""The prim path of the particles in every file lamella writes."""
+
+_SUFFIXES = (".usdc", ".usd", ".usda")
+_RESERVED = ("points", "normals", "velocities", "widths")
+
+# (numpy kind, components) -> (USD value type, Vt array class)
+_FLOAT_TYPES = {
+    1: (Sdf.ValueTypeNames.FloatArray, Vt.FloatArray),
+    2: (Sdf.ValueTypeNames.Float2Array, Vt.Vec2fArray),
+    3: (Sdf.ValueTypeNames.Float3Array, Vt.Vec3fArray),
+    4: (Sdf.ValueTypeNames.Float4Array, Vt.Vec4fArray),
+}
+_INT_TYPES = {
+    1: (Sdf.ValueTypeNames.IntArray, Vt.IntArray),
+    2: (Sdf.ValueTypeNames.Int2Array, Vt.Vec2iArray),
+    3: (Sdf.ValueTypeNames.Int3Array, Vt.Vec3iArray),
+    4: (Sdf.ValueTypeNames.Int4Array, Vt.Vec4iArray),
+}
+_INT32 = np.iinfo(np.int32)
+
+
+def _check_suffix(path: Path) -> None:
+    if path.suffix.lower() not in _SUFFIXES:
+        raise ValueError(
+            f"{path}: a USD file must end in {', '.join(_SUFFIXES)} (USD picks the format "
+            "from the extension)"
+        )
+
+
+def _open_layer(path: Path) -> Sdf.Layer:
+    """The file as an anonymous layer (not cached by path, so a rewritten file is re-read)."""
+    if not path.is_file():
+        raise ValueError(f"{path}: cannot read, the file does not exist")
+    try:
+        layer = Sdf.Layer.OpenAsAnonymous(str(path))
+    except Tf.ErrorException as exc:
+        message = " ".join(str(exc).split())
+        raise ValueError(f"{path}: not a readable USD file ({message})") from None
+    if layer is None:
+        raise ValueError(f"{path}: not a readable USD file")
+    return layer
+
+
+def _particles(path: Path, stage: Usd.Stage) -> UsdGeom.Points:
+    prim = stage.GetPrimAtPath(PARTICLES_PATH)
+    if not prim or not prim.IsA(UsdGeom.Points):
+        raise ValueError(f"{path}: no UsdGeom.Points prim at {PARTICLES_PATH}")
+    return UsdGeom.Points(prim)
+
+
+def _vectors(name: str, value: object, count: int | None) -> np.ndarray:
+    """(N, 3) finite float32, else ValueError naming the argument."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: cannot be read as a float array ({exc})") from None
+    expected = f"({'N' if count is None else count}, 3)"
+    if array.ndim != 2 or array.shape[1] != 3 or (count is not None and len(array) != count):
+        raise ValueError(f"{name}: expected shape {expected}, got {array.shape}")
+    single = array.astype(np.float32)
+    if not np.all(np.isfinite(single)):
+        raise ValueError(f"{name}: contains values that are not finite in float32")
+    return np.ascontiguousarray(single)
+
+
+class UsdPointsWriter:
+    """Collects particle frames in a USD stage and saves them to one ``.usdc`` file.
+
+    Args:
+        path: the file (``.usdc``; ``.usd`` and ``.usda`` work too).
+        frames_per_second: output frames per second (1/s), stored as the stage's
+            ``timeCodesPerSecond`` and ``framesPerSecond``; frame k plays at k / fps s.
+        resume: open the existing file at ``path`` and keep its time samples (for a resumed
+            run); its frame rate must equal ``frames_per_second``.
+
+    Raises:
+        ValueError: bad frame rate or extension; with ``resume``, the file is missing,
+            unreadable, has no particles prim or another frame rate.
+    """
+
+    def __init__(
+        self, path: str | os.PathLike[str], frames_per_second: float, resume: bool = False
+    ) -> None:
+        self.path = Path(path)
+        _check_suffix(self.path)
+        fps = float(frames_per_second)
+        if not math.isfinite(fps) or fps <= 0.0:
+            raise ValueError(f"frames_per_second: must be finite and > 0, got {frames_per_second}")
+        self.frames_per_second = fps
+        if resume:
+            source = _open_layer(self.path)
+            layer = Sdf.Layer.CreateAnonymous(".usda")
+            layer.TransferContent(source)  # detach from the file, which save() replaces
+            self.stage = Usd.Stage.Open(layer)
+            self.points = _particles(self.path, self.stage)
+            stored = self.stage.GetTimeCodesPerSecond()
+            if not math.isclose(stored, fps, rel_tol=1e-12):
+                raise ValueError(
+                    f"{self.path}: cannot resume at {fps} frames/s, the file has "
+                    f"timeCodesPerSecond = {stored}"
+                )
+        else:
+            self.stage = Usd.Stage.CreateInMemory()
+            UsdGeom.SetStageUpAxis(self.stage, UsdGeom.Tokens.z)
+            UsdGeom.SetStageMetersPerUnit(self.stage, 1.0)
+            self.stage.SetTimeCodesPerSecond(fps)
+            self.stage.SetFramesPerSecond(fps)
+            root = UsdGeom.Xform.Define(self.stage, "/film")
+            self.stage.SetDefaultPrim(root.GetPrim())
+            self.points = UsdGeom.Points.Define(self.stage, PARTICLES_PATH)
+            self.points.SetWidthsInterpolation(UsdGeom.Tokens.vertex)
+            self.points.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+        self._primvars = UsdGeom.PrimvarsAPI(self.points)
+
+    def add_frame(
+        self,
+        frame: int,
+        positions: np.ndarray,
+        normals: np.ndarray,
+        velocities: np.ndarray,
+        widths: np.ndarray,
+        primvars: dict[str, np.ndarray] | None = None,
+    ) -> None:
+        """Author the time samples of one frame at time code ``frame``.
+
+        Args:
+            frame: the frame number (an int); an existing frame is overwritten.
+            positions: (N, 3) positions in m.
+            normals: (N, 3) unit normals.
+            velocities: (N, 3) velocities in m/s.
+            widths: (N,) point diameters in m, >= 0.
+            primvars: extra per-particle arrays by name, each (N,) or (N, k) with k <= 4:
+                float -> float[] / float{k}[], int, uint or bool -> int[] / int{k}[] (values
+                must fit in int32). Names must be USD identifiers and not one of points,
+                normals, velocities, widths.
+
+        Raises:
+            ValueError: a shape, value, type or name is wrong (the message names it).
+        """
+        if not isinstance(frame, numbers.Integral) or isinstance(frame, bool):
+            raise ValueError(f"frame: must be an int, got {frame!r}")
+        time = Usd.TimeCode(float(frame))
+        points = _vectors("positions", positions, None)
+        n = len(points)
+        normal = _vectors("normals", normals, n)
+        velocity = _vectors("velocities", velocities, n)
+        try:
+            width = np.asarray(widths, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"widths: cannot be read as a float array ({exc})") from None
+        if width.shape != (n,):
+            raise ValueError(f"widths: expected shape ({n},), got {width.shape}")
+        width = width.astype(np.float32)
+        if not np.all(np.isfinite(width)) or np.any(width < 0.0):
+            raise ValueError("widths: must be finite and >= 0 (diameters in m)")
+        values = [self._primvar_value(name, array, n) for name, array in (primvars or {}).items()]
+        for name, type_name, _ in values:
+            primvar = self._primvars.GetPrimvar(name)
+            if primvar and primvar.GetTypeName() != type_name:
+                raise ValueError(
+                    f"primvars[{name!r}]: the file holds it as {primvar.GetTypeName()}, "
+                    f"this frame gives {type_name}"
+                )
+        earlier = [t for t in self.points.GetPointsAttr().GetTimeSamples() if t != time.GetValue()]
+
+        point_array = Vt.Vec3fArray.FromNumpy(points)
+        width_array = Vt.FloatArray.FromNumpy(width)
+        self.points.CreatePointsAttr().Set(point_array, time)
+        self.points.CreateNormalsAttr().Set(Vt.Vec3fArray.FromNumpy(normal), time)
+        self.points.CreateVelocitiesAttr().Set(Vt.Vec3fArray.FromNumpy(velocity), time)
+        self.points.CreateWidthsAttr().Set(width_array, time)
+        extent = UsdGeom.Points.ComputeExtent(point_array, width_array)
+        self.points.CreateExtentAttr().Set(extent, time)
+
+        given = set()
+        for name, type_name, value in values:
+            primvar = self._primvars.GetPrimvar(name)
+            if not primvar:
+                primvar = self._primvars.CreatePrimvar(name, type_name, UsdGeom.Tokens.vertex)
+                for t in earlier:  # USD would hold the first sample back to earlier frames
+                    primvar.GetAttr().Set(Sdf.ValueBlock(), t)
+            primvar.Set(value, time)
+            given.add(name)
+        for primvar in self._primvars.GetPrimvars():
+            if primvar.GetPrimvarName() not in given and primvar.GetAttr().GetNumTimeSamples():
+                primvar.GetAttr().Set(Sdf.ValueBlock(), time)
+
+        start, end = float(frame), float(frame)
+        if self.stage.HasAuthoredTimeCodeRange():
+            start = min(start, self.stage.GetStartTimeCode())
+            end = max(end, self.stage.GetEndTimeCode())
+        self.stage.SetStartTimeCode(start)
+        self.stage.SetEndTimeCode(end)
+
+    @staticmethod
+    def _primvar_value(
+        name: str, value: object, n: int
+    ) -> tuple[str, Sdf.ValueTypeName, object]:
+        where = f"primvars[{name!r}]"
+        if not isinstance(name, str) or not Tf.IsValidIdentifier(name):
+            raise ValueError(
+                f"{where}: the name must be a USD identifier (letters, digits, _; not starting "
+                "with a digit)"
+            )
+        if name in _RESERVED:
+            raise ValueError(f"{where}: the name is reserved for the Points attribute {name}")
+        array = np.asarray(value)
+        if array.ndim not in (1, 2) or len(array) != n:
+            raise ValueError(f"{where}: expected shape ({n},) or ({n}, k), got {array.shape}")
+        components = 1 if array.ndim == 1 else array.shape[1]
+        if array.dtype.kind == "f":
+            table, dtype = _FLOAT_TYPES, np.float32
+        elif array.dtype.kind in "biu":
+            table, dtype = _INT_TYPES, np.int32
+            if array.size and (array.min() < _INT32.min or array.max() > _INT32.max):
+                raise ValueError(f"{where}: integer values do not fit in int32")
+        else:
+            raise ValueError(f"{where}: dtype {array.dtype} is not a float, int or bool type")
+        if components not in table:
+            raise ValueError(f"{where}: {components} components; USD primvars take 1 to 4")
+        type_name, vt_class = table[components]
+        data = np.ascontiguousarray(array, dtype=dtype)
+        return name, type_name, vt_class.FromNumpy(data)
+
+    def frames(self) -> list[int]:
+        """The frame numbers authored so far (including those kept on resume), sorted."""
+        return [int(t) for t in self.points.GetPointsAttr().GetTimeSamples()]
+
+    def save(self) -> None:
+        """Write the whole stage to ``path`` atomically.
+
+        Raises:
+            OSError: the file cannot be written.
+        """
+        with atomic_path(self.path, suffix=self.path.suffix) as temporary:
+            if not self.stage.GetRootLayer().Export(str(temporary)):
+                raise OSError(f"{self.path}: USD could not export the stage to {temporary}")
+
+
+def read_usd_frames(path: str | os.PathLike[str]) -> dict[int, dict[str, np.ndarray]]:
+    """Every frame of a file written by ``UsdPointsWriter``.
+
+    Returns:
+        frame number -> arrays by name: ``points`` (N, 3), ``normals`` (N, 3), ``velocities``
+        (N, 3), ``widths`` (N,) as float32, and each primvar authored at that frame by its name
+        (float32 or int32, (N,) or (N, k)).
+
+    Raises:
+        ValueError: the file is missing, unreadable or has no particles prim, or a time code is
+            not a whole frame number.
+    """
+    file = Path(path)
+    stage = Usd.Stage.Open(_open_layer(file))
+    points = _particles(file, stage)
+    attributes = {
+        "points": points.GetPointsAttr(),
+        "normals": points.GetNormalsAttr(),
+        "velocities": points.GetVelocitiesAttr(),
+        "widths": points.GetWidthsAttr(),
+    }
+    primvars = UsdGeom.PrimvarsAPI(points).GetPrimvars()
+    frames: dict[int, dict[str, np.ndarray]] = {}
+    for time in attributes["points"].GetTimeSamples():
+        if not float(time).is_integer():
+            raise ValueError(f"{file}: time code {time} is not a whole frame number")
+        arrays: dict[str, np.ndarray] = {}
+        for name, attribute in attributes.items():
+            value = attribute.Get(time)
+            if value is not None:
+                arrays[name] = np.array(value)
+        for primvar in primvars:
+            value = primvar.Get(time)
+            if value is not None:
+                arrays[primvar.GetPrimvarName()] = np.array(value)
+        frames[int(time)] = arrays
+    return frames

@@ -1,0 +1,455 @@
+"""VTK XML output for ParaView: one ``.vtp`` PolyData file per frame and a ``.pvd`` collection
+that lists the frames with their times. Written without the ``vtk`` package.
+
+Every array is inline ``format="binary"``: base64 of a UInt64 little-endian byte count followed
+by the raw little-endian values, uncompressed, so that float64 data keep full precision. Each
+particle is a point and a vertex cell (``<Verts>``), which ParaView draws directly.
+
+Field data (one value or list per file, e.g. the time in s or the lamella version) go to
+``<FieldData>``: a str or a list of str as a VTK ``String`` array (UTF-8, each value ending in a
+NUL byte, which ``vtkXMLPolyDataReader`` reads back as a ``vtkStringArray``), an int as Int64,
+a float as Float64 and a 1-D numeric array as its own type. Single values carry the extra
+attribute ``LamellaKind="scalar"`` (ignored by VTK) so that ``read_vtp`` gives back a str, int
+or float rather than a list or an array of one.
+
+``read_vtp`` and ``read_pvd`` read exactly these files back (for resuming and ``lamella info``);
+they are not general VTK readers.
+"""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import math
+import numbers
+import os
+import struct
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from lamella.io.atomic import atomic_write_bytes
+
+__all__ = ["FieldValue", "read_pvd", "read_vtp", "write_pvd", "write_vtp"]
+
+FieldValue = str | int | float | list[str] | np.ndarray
+"""A field-data value as ``read_vtp`` returns it."""
+
+# numpy (kind, itemsize) -> VTK XML type name
+_VTK_TYPE = {
+    ("f", 4): "Float32",
+    ("f", 8): "Float64",
+    ("i", 1): "Int8",
+    ("i", 2): "Int16",
+    ("i", 4): "Int32",
+    ("i", 8): "Int64",
+    ("u", 1): "UInt8",
+    ("u", 2): "UInt16",
+    ("u", 4): "UInt32",
+    ("u", 8): "UInt64",
+}
+_NUMPY_TYPE = {name: np.dtype(f"<{kind}{size}") for (kind, size), name in _VTK_TYPE.items()}
+_HEADER = {"UInt32": "<I", "UInt64": "<Q"}
+_SCALAR = "scalar"
+_SCALAR_ATTRIBUTES = f' NumberOfTuples="1" LamellaKind="{_SCALAR}"'
+
+
+# ----------------------------------------------------------------------------------------------
+# writing
+
+
+def _vtk_type(name: str, array: np.ndarray) -> tuple[str, np.ndarray]:
+    """The VTK type name and the little-endian array to write, else ValueError."""
+    if array.dtype == np.bool_:
+        array = array.astype(np.uint8)
+    key = (array.dtype.kind, array.dtype.itemsize)
+    if key not in _VTK_TYPE:
+        raise ValueError(
+            f"{name}: dtype {array.dtype} cannot be written to VTK; use a float, int, uint or "
+            "bool array"
+        )
+    vtk_type = _VTK_TYPE[key]
+    return vtk_type, np.ascontiguousarray(array, dtype=_NUMPY_TYPE[vtk_type])
+
+
+def _encode(raw: bytes) -> str:
+    return base64.b64encode(struct.pack("<Q", len(raw)) + raw).decode("ascii")
+
+
+def _check_name(kind: str, name: object) -> str:
+    if not isinstance(name, str) or not name or not name.isprintable():
+        raise ValueError(
+            f"{kind} name {name!r}: must be a non-empty string of printable characters"
+        )
+    return name
+
+
+def _data_array(
+    indent: str, vtk_type: str, name: str, array: np.ndarray, extra: str = ""
+) -> list[str]:
+    components = f' NumberOfComponents="{array.shape[1]}"' if array.ndim == 2 else ""
+    return [
+        f'{indent}<DataArray type="{vtk_type}" Name={quoteattr(name)}{components}{extra}'
+        ' format="binary">',
+        f"{indent}  {_encode(array.tobytes())}",
+        f"{indent}</DataArray>",
+    ]
+
+
+def _string_array(indent: str, name: str, values: Sequence[str], scalar: bool) -> list[str]:
+    for value in values:
+        if "\0" in value:
+            raise ValueError(f"field_data[{name!r}]: strings cannot contain NUL characters")
+    raw = b"".join(value.encode("utf-8") + b"\0" for value in values)
+    kind = f' LamellaKind="{_SCALAR}"' if scalar else ""
+    return [
+        f'{indent}<Array type="String" Name={quoteattr(name)} NumberOfTuples="{len(values)}"'
+        f'{kind} format="binary">',
+        f"{indent}  {_encode(raw)}",
+        f"{indent}</Array>",
+    ]
+
+
+def _field_array(indent: str, name: str, value: object) -> list[str]:
+    where = f"field_data[{name!r}]"
+    if isinstance(value, str):
+        return _string_array(indent, name, [value], scalar=True)
+    if isinstance(value, numbers.Integral):
+        array = np.array([int(value)], dtype="<i8")
+        return _data_array(indent, "Int64", name, array, _SCALAR_ATTRIBUTES)
+    if isinstance(value, numbers.Real):
+        array = np.array([float(value)], dtype="<f8")
+        return _data_array(indent, "Float64", name, array, _SCALAR_ATTRIBUTES)
+    if isinstance(value, Sequence) and all(isinstance(item, str) for item in value):
+        return _string_array(indent, name, list(value), scalar=False)
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError):
+        array = np.asarray(None)
+    if array.ndim != 1 or array.dtype.kind not in "biuf":
+        raise ValueError(
+            f"{where}: expected a str, an int, a float, a sequence of str or a 1-D numeric "
+            f"array, got {type(value).__name__}"
+        )
+    vtk_type, array = _vtk_type(where, array)
+    return _data_array(indent, vtk_type, name, array, f' NumberOfTuples="{len(array)}"')
+
+
+def write_vtp(
+    path: str | os.PathLike[str],
+    positions: np.ndarray,
+    point_data: Mapping[str, np.ndarray],
+    field_data: Mapping[str, object] | None = None,
+) -> None:
+    """Write particles as a VTK XML PolyData file (``.vtp``), atomically.
+
+    Args:
+        path: the file to write (replaced atomically if it exists).
+        positions: (N, 3) particle positions in m, finite; written as Float64. N may be 0.
+        point_data: per-particle arrays, each (N,) or (N, k) (e.g. thickness in m, velocity in
+            m/s); float64 is written as Float64 (full precision), float32 as Float32, integers
+            as Int8...Int64 / UInt8...UInt64 by dtype, bool as UInt8.
+        field_data: per-file values: str, int (Int64), float (Float64), a sequence of str, or a
+            1-D numeric array.
+
+    Raises:
+        ValueError: a shape, length, dtype or name is wrong, or a position is not finite; the
+            message names the array.
+        OSError: the file cannot be written.
+    """
+    try:
+        points = np.asarray(positions, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"positions: cannot be read as a float64 array ({exc})") from None
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(f"positions: expected shape (N, 3), got {points.shape}")
+    if not np.all(np.isfinite(points)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(points), axis=1))[0])
+        raise ValueError(f"positions: not finite (first at particle {bad}: {points[bad]})")
+    n = points.shape[0]
+
+    lines = [
+        '<?xml version="1.0"?>',
+        "<!-- written by lamella -->",
+        '<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" header_type="UInt64">',
+        "  <PolyData>",
+    ]
+    if field_data:
+        lines.append("    <FieldData>")
+        for name, value in field_data.items():
+            lines += _field_array("      ", _check_name("field_data", name), value)
+        lines.append("    </FieldData>")
+    lines += [
+        f'    <Piece NumberOfPoints="{n}" NumberOfVerts="{n}" NumberOfLines="0"'
+        ' NumberOfStrips="0" NumberOfPolys="0">',
+        "      <PointData>",
+    ]
+    for name, value in point_data.items():
+        _check_name("point_data", name)
+        where = f"point_data[{name!r}]"
+        array = np.asarray(value)
+        if array.ndim not in (1, 2) or array.shape[0] != n or 0 in array.shape[1:]:
+            raise ValueError(
+                f"{where}: expected shape ({n},) or ({n}, k) for {n} points, got {array.shape}"
+            )
+        vtk_type, array = _vtk_type(where, array)
+        lines += _data_array("        ", vtk_type, name, array)
+    lines += [
+        "      </PointData>",
+        "      <Points>",
+        *_data_array("        ", "Float64", "Points", np.ascontiguousarray(points, dtype="<f8")),
+        "      </Points>",
+        "      <Verts>",
+        *_data_array("        ", "Int64", "connectivity", np.arange(n, dtype="<i8")),
+        *_data_array("        ", "Int64", "offsets", np.arange(1, n + 1, dtype="<i8")),
+        "      </Verts>",
+        "    </Piece>",
+        "  </PolyData>",
+        "</VTKFile>",
+        "",
+    ]
+    atomic_write_bytes(path, "\n".join(lines).encode("utf-8"))
+
+
+def write_pvd(
+    path: str | os.PathLike[str], entries: Sequence[tuple[float, str | os.PathLike[str]]]
+) -> None:
+    """Write a ParaView collection (``.pvd``) listing frames with their times, atomically.
+
+    Args:
+        path: the ``.pvd`` file.
+        entries: (time in s, file) pairs; each file is written as given (with ``/``
+            separators), and ParaView resolves a relative one against the ``.pvd``'s directory.
+
+    Raises:
+        ValueError: a time is not a finite number or a file name is empty.
+        OSError: the file cannot be written.
+    """
+    lines = [
+        '<?xml version="1.0"?>',
+        '<VTKFile type="Collection" version="1.0" byte_order="LittleEndian"'
+        ' header_type="UInt64">',
+        "  <Collection>",
+    ]
+    for index, entry in enumerate(entries):
+        try:
+            time, file = entry
+            time = float(time)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"{path}: entries[{index}] = {entry!r} is not a (time in s, file) pair"
+            ) from None
+        if not math.isfinite(time):
+            raise ValueError(f"{path}: entries[{index}]: time {time} s is not finite")
+        name = Path(file).as_posix() if str(file) else ""
+        if not name or name == ".":
+            raise ValueError(f"{path}: entries[{index}]: the file name is empty")
+        lines.append(
+            f'    <DataSet timestep="{time!r}" group="" part="0" file={quoteattr(name)}/>'
+        )
+    lines += ["  </Collection>", "</VTKFile>", ""]
+    atomic_write_bytes(path, "\n".join(lines).encode("utf-8"))
+
+
+# ----------------------------------------------------------------------------------------------
+# reading
+
+
+def _parse(path: Path, file_type: str) -> ET.Element:
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise ValueError(f"{path}: not a readable VTK XML file ({exc})") from None
+    if root.tag != "VTKFile" or root.get("type") != file_type:
+        raise ValueError(
+            f"{path}: not a VTK XML {file_type} file (root <{root.tag}> of type "
+            f"{root.get('type')!r})"
+        )
+    return root
+
+
+def _int_attribute(path: Path, element: ET.Element, name: str, default: int | None = None) -> int:
+    text = element.get(name)
+    if text is None:
+        if default is None:
+            raise ValueError(f"{path}: <{element.tag}> has no {name} attribute")
+        return default
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise ValueError(f"{path}: <{element.tag}> has {name}={text!r}, not a count")
+    return value
+
+
+def _raw_bytes(path: Path, element: ET.Element, where: str, header: str) -> bytes:
+    """The data bytes of one inline array (binary or ascii), else ValueError."""
+    text = element.text or ""
+    data_format = element.get("format", "ascii")
+    if data_format == "ascii":
+        try:
+            values = [int(token) for token in text.split()]
+            return bytes(values)
+        except ValueError:
+            raise ValueError(f"{path}: {where}: bad ascii string data") from None
+    if data_format != "binary":
+        raise ValueError(f"{path}: {where}: format {data_format!r} is not supported")
+    try:
+        raw = base64.b64decode("".join(text.split()), validate=True)
+    except (binascii.Error, ValueError) as exc:
+        raise ValueError(f"{path}: {where}: bad base64 data ({exc})") from None
+    size = struct.calcsize(header)
+    if len(raw) < size:
+        raise ValueError(f"{path}: {where}: the data are shorter than their header")
+    (count,) = struct.unpack(header, raw[:size])
+    if count != len(raw) - size:
+        raise ValueError(
+            f"{path}: {where}: the header announces {count} bytes but {len(raw) - size} follow"
+        )
+    return raw[size:]
+
+
+def _read_array(
+    path: Path, element: ET.Element, where: str, header: str, tuples: int | None
+) -> np.ndarray:
+    """A numeric <DataArray> as a native-endian array, (n,) or (n, k) if it has components."""
+    vtk_type = element.get("type")
+    if vtk_type not in _NUMPY_TYPE:
+        raise ValueError(f"{path}: {where}: type {vtk_type!r} is not supported")
+    dtype = _NUMPY_TYPE[vtk_type]
+    components = _int_attribute(path, element, "NumberOfComponents", 1)
+    if components == 0:
+        raise ValueError(f"{path}: {where}: NumberOfComponents is 0")
+    if element.get("format", "ascii") == "ascii":
+        try:
+            array = np.array((element.text or "").split(), dtype=dtype)
+        except ValueError:
+            raise ValueError(f"{path}: {where}: bad ascii data") from None
+    else:
+        raw = _raw_bytes(path, element, where, header)
+        if len(raw) % dtype.itemsize:
+            raise ValueError(f"{path}: {where}: {len(raw)} bytes is not a whole number of values")
+        array = np.frombuffer(raw, dtype=dtype)
+    if tuples is None:
+        tuples = _int_attribute(path, element, "NumberOfTuples", array.size // components)
+    if array.size != tuples * components:
+        raise ValueError(
+            f"{path}: {where}: {array.size} values, expected {tuples} x {components}"
+        )
+    array = array.astype(dtype.newbyteorder("="))
+    if "NumberOfComponents" in element.attrib:
+        return array.reshape(tuples, components)
+    return array
+
+
+def _read_strings(path: Path, element: ET.Element, where: str, header: str) -> list[str]:
+    raw = _raw_bytes(path, element, where, header)
+    if raw and not raw.endswith(b"\0"):
+        raise ValueError(f"{path}: {where}: the last string is not NUL-terminated")
+    try:
+        values = [part.decode("utf-8") for part in raw.split(b"\0")[:-1]]
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: {where}: not UTF-8 ({exc})") from None
+    tuples = _int_attribute(path, element, "NumberOfTuples", len(values))
+    if len(values) != tuples:
+        raise ValueError(f"{path}: {where}: {len(values)} strings, expected {tuples}")
+    return values
+
+
+def read_vtp(
+    path: str | os.PathLike[str],
+) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, FieldValue]]:
+    """Read a ``.vtp`` file written by ``write_vtp``.
+
+    Returns:
+        positions (N, 3) float64 in m, the point data by name ((N,) or (N, k), in the dtype
+        written), and the field data by name (str, int or float for single values, list[str]
+        or a 1-D array otherwise).
+
+    Raises:
+        ValueError: the file is not such a file or is damaged (truncated, bad base64, wrong
+            sizes); the message names the file.
+        OSError: the file cannot be opened.
+    """
+    file = Path(path)
+    root = _parse(file, "PolyData")
+    if root.get("byte_order", "LittleEndian") != "LittleEndian":
+        raise ValueError(f"{file}: byte_order {root.get('byte_order')!r} is not supported")
+    header_type = root.get("header_type", "UInt32")
+    if header_type not in _HEADER:
+        raise ValueError(f"{file}: header_type {header_type!r} is not supported")
+    if root.get("compressor"):
+        raise ValueError(f"{file}: compressed files ({root.get('compressor')}) are not supported")
+    header = _HEADER[header_type]
+    polydata = root.find("PolyData")
+    if polydata is None:
+        raise ValueError(f"{file}: no <PolyData> element")
+    pieces = polydata.findall("Piece")
+    if len(pieces) != 1:
+        raise ValueError(f"{file}: {len(pieces)} <Piece> elements, expected exactly 1")
+    piece = pieces[0]
+    n = _int_attribute(file, piece, "NumberOfPoints")
+
+    points_element = piece.find("Points/DataArray")
+    if points_element is None:
+        raise ValueError(f"{file}: no <Points> array")
+    positions = _read_array(file, points_element, "Points", header, n)
+    if positions.ndim != 2 or positions.shape[1] != 3:
+        raise ValueError(f"{file}: Points: expected 3 components, got shape {positions.shape}")
+    positions = positions.astype(np.float64)
+
+    point_data: dict[str, np.ndarray] = {}
+    for element in piece.findall("PointData/DataArray"):
+        name = element.get("Name", "")
+        point_data[name] = _read_array(file, element, f"point data {name!r}", header, n)
+
+    field_data: dict[str, FieldValue] = {}
+    field_element = polydata.find("FieldData")
+    for element in field_element if field_element is not None else []:
+        name = element.get("Name", "")
+        where = f"field data {name!r}"
+        scalar = element.get("LamellaKind") == _SCALAR
+        value: FieldValue
+        if element.get("type") == "String":
+            strings = _read_strings(file, element, where, header)
+            value = strings[0] if scalar and len(strings) == 1 else strings
+        else:
+            array = _read_array(file, element, where, header, None)
+            if scalar and array.shape == (1,):
+                value = array[0].item()
+            else:
+                value = array
+        field_data[name] = value
+    return positions, point_data, field_data
+
+
+def read_pvd(path: str | os.PathLike[str]) -> list[tuple[float, str]]:
+    """Read a ``.pvd`` collection: the (time in s, file as written) pairs, in file order.
+
+    Raises:
+        ValueError: the file is not a VTK collection or a data set lacks its time or file.
+        OSError: the file cannot be opened.
+    """
+    file = Path(path)
+    root = _parse(file, "Collection")
+    collection = root.find("Collection")
+    if collection is None:
+        raise ValueError(f"{file}: no <Collection> element")
+    entries: list[tuple[float, str]] = []
+    for index, element in enumerate(collection.findall("DataSet")):
+        name = element.get("file")
+        timestep = element.get("timestep")
+        if not name or timestep is None:
+            raise ValueError(f"{file}: <DataSet> {index} lacks its file or timestep attribute")
+        try:
+            time = float(timestep)
+        except ValueError:
+            raise ValueError(
+                f"{file}: <DataSet> {index}: timestep {timestep!r} is not a number"
+            ) from None
+        entries.append((time, name))
+    return entries

@@ -1,0 +1,199 @@
+"""From a validated ``Scene`` to a ready ``Simulation``: sample the geometry, perturb it, place
+it, give it liquid and surfactant, and translate the tables into ``FilmParameters`` and
+``Boundaries``."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from lamella import sample
+from lamella.analytic import coupled_shape_modes, shape_mode_displacement
+from lamella.boundary import (
+    BoxObstacle,
+    CircleRim,
+    Fixed,
+    PlaneObstacle,
+    PolygonRim,
+    Rotation,
+    SphereObstacle,
+    Translation,
+)
+from lamella.params import FilmParameters
+from lamella.physics.air import bubble_added_mass
+from lamella.physics.external import Poke
+from lamella.physics.surfactant import EquationOfState, elasticity, surface_tension
+from lamella.scene.schema import Scene
+from lamella.solver import Boundaries, Simulation, Wire
+from lamella.state import FilmState, ParticleFlag
+from lamella.surface import PointSurface
+
+__all__ = ["build_parameters", "build_simulation", "build_state"]
+
+
+def _sampled(scene: Scene) -> FilmState:
+    g, h = scene.geometry, scene.film.thickness
+    common = {"seed": g.seed, "jitter": g.jitter}
+    if g.kind == "sphere":
+        return sample.sphere(g.radius, g.spacing, h, **common)
+    if g.kind == "hemisphere":
+        return sample.hemisphere(g.radius, g.spacing, h, **common)
+    if g.kind == "disk":
+        return sample.disk(g.radius, g.spacing, h, **common)
+    if g.kind == "square":
+        return sample.square(g.side, g.spacing, h, **common)
+    if g.kind == "catenoid":
+        return sample.catenoid(g.ring_radius, g.separation, g.spacing, h, **common)
+    return sample.ellipsoid(g.semi_axes, g.spacing, h, **common)
+
+
+def _rotation(degrees: tuple[float, float, float]) -> np.ndarray:
+    """R = Rz Ry Rx for rotations about x, then y, then z."""
+    ax, ay, az = (math.radians(d) for d in degrees)
+    rx = np.array([[1, 0, 0], [0, math.cos(ax), -math.sin(ax)], [0, math.sin(ax), math.cos(ax)]])
+    ry = np.array([[math.cos(ay), 0, math.sin(ay)], [0, 1, 0], [-math.sin(ay), 0, math.cos(ay)]])
+    rz = np.array([[math.cos(az), -math.sin(az), 0], [math.sin(az), math.cos(az), 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def _working_point(scene: Scene) -> tuple[float, float]:
+    """Tension (N/m) and film elasticity (N/m) at the film's surfactant concentration."""
+    s, c = scene.surfactant, np.array([scene.film.surfactant_concentration])
+    eos = EquationOfState(s.equation_of_state)
+    tension = surface_tension(c, eos, s.tension_clean, s.temperature,
+                              s.saturation_concentration)[0]
+    return float(tension), float(elasticity(c, eos, s.temperature,
+                                            s.saturation_concentration)[0])
+
+
+def _air_mass(scene: Scene) -> float:
+    air, g = scene.air, scene.geometry
+    if air.model == "constant":
+        return air.added_mass
+    if air.model == "bubble":
+        radius = g.radius or g.ring_radius or (max(g.semi_axes) if g.semi_axes else None)
+        return bubble_added_mass(radius, air.degree)
+    return 0.0
+
+
+def build_state(scene: Scene) -> FilmState:
+    """The particles of the scene at t = 0, in the world frame."""
+    g, film = scene.geometry, scene.film
+    state = _sampled(scene)
+    # surfactant first, on the unperturbed film: a perturbation then stretches it physically
+    areas = PointSurface(state, scene.solver.support_factor * state.nominal_spacing).areas
+    concentration = np.full(state.count, film.surfactant_concentration)
+    state.surfactant_amount = concentration * areas
+    free = ~state.has_flag(ParticleFlag.RIM)
+    if g.perturbation.kind == "l2_mode" and g.perturbation.amplitude > 0.0:
+        tension, modulus = _working_point(scene)
+        _, vectors = coupled_shape_modes(g.radius or 1.0, tension, modulus,
+                                         scene.fluid.density * film.thickness, _air_mass(scene))
+        w, v = vectors[:, 0] / vectors[0, 0]
+        shift = shape_mode_displacement(state.positions, w, v, g.perturbation.amplitude)
+        state.positions = state.positions + np.where(free[:, None], shift, 0.0)
+    elif g.perturbation.kind == "square_mode" and g.perturbation.amplitude > 0.0:
+        half = 0.5 * (g.side or 1.0)
+        x, y = state.positions[:, 0], state.positions[:, 1]
+        bump = np.cos(0.5 * np.pi * x / half) * np.cos(0.5 * np.pi * y / half)
+        state.positions[free, 2] += g.perturbation.amplitude * bump[free]
+    rotation = _rotation(g.rotation)
+    centre = np.asarray(g.center, dtype=np.float64)
+    rims = []
+    for rim in state.rims:
+        if isinstance(rim, CircleRim):
+            rims.append(CircleRim(rotation @ rim.center + centre, rim.radius, rotation @ rim.axis))
+        else:
+            rims.append(PolygonRim(rim.vertices @ rotation.T + centre, rim.closed))
+    placed = FilmState(
+        positions=state.positions @ rotation.T + centre,
+        velocities=state.velocities,
+        normals=state.normals @ rotation.T,
+        tangent1=state.tangent1 @ rotation.T,
+        volumes=state.volumes.copy(),
+        thickness=state.thickness.copy(),
+        surfactant_amount=state.surfactant_amount,
+        flags=state.flags,
+        rims=tuple(rims),
+        spacing=state.spacing,
+    )
+    if film.upper_thickness is not None:
+        upper = placed.positions[:, 2] > 0.0
+        placed.volumes[upper] *= film.upper_thickness / film.thickness
+        placed.thickness[upper] = film.upper_thickness
+    spot = film.surfactant_spot
+    if spot is not None:
+        d = np.linalg.norm(placed.positions - np.asarray(spot.center), axis=1) / spot.radius
+        bump = np.where(d < 1.0, 0.5 * (1.0 + np.cos(np.pi * np.minimum(d, 1.0))), 0.0)
+        concentration = film.surfactant_concentration + bump * (
+            spot.concentration - film.surfactant_concentration)
+        areas = PointSurface(placed, scene.solver.support_factor * placed.nominal_spacing).areas
+        placed.surfactant_amount = concentration * areas
+    return placed
+
+
+def build_parameters(scene: Scene) -> FilmParameters:
+    """FilmParameters from the fluid, surfactant, air, forces and solver tables."""
+    s, solver = scene.surfactant, scene.solver
+    return FilmParameters(
+        density=scene.fluid.density, viscosity=scene.fluid.viscosity,
+        tension_clean=s.tension_clean, equation_of_state=s.equation_of_state,
+        temperature=s.temperature, saturation_concentration=s.saturation_concentration,
+        surface_diffusivity=s.diffusivity, gravity=scene.forces.gravity,
+        air_added_mass=_air_mass(scene), kernel=solver.kernel,
+        support_factor=solver.support_factor, marangoni_form=solver.marangoni_form,
+        background_pressure=solver.background_pressure, hyperviscosity=solver.hyperviscosity,
+        xsph=solver.xsph, artificial_viscosity=solver.artificial_viscosity,
+        thickness_blend_rate=solver.thickness_blend_rate, courant=solver.courant,
+        max_dt=solver.max_dt, max_speed=solver.max_speed,
+    )
+
+
+def _motion(spec):
+    if spec.kind == "translation":
+        return Translation(spec.velocity)
+    if spec.kind == "rotation":
+        return Rotation(spec.center, spec.axis, spec.angular_velocity)
+    return Fixed()
+
+
+def _boundaries(scene: Scene, state: FilmState) -> Boundaries:
+    wire = np.flatnonzero(state.has_flag(ParticleFlag.RIM) | state.has_flag(ParticleFlag.FIXED))
+    axis = _rotation(scene.geometry.rotation)[:, 2]  # the sampled frame's z in the world
+    centre = np.asarray(scene.geometry.center)
+    height = (state.positions[wire] - centre) @ axis
+    rim_height = [float((rim.center - centre) @ axis) if isinstance(rim, CircleRim) else 0.0
+                  for rim in state.rims]
+    wires = []
+    for spec in scene.boundaries.wires:
+        pick = {"all": np.ones(wire.size, bool), "lower": height < 0, "upper": height > 0}
+        rims = {"all": range(len(state.rims)),
+                "lower": [k for k, h in enumerate(rim_height) if h < 0],
+                "upper": [k for k, h in enumerate(rim_height) if h > 0]}
+        wires.append(Wire(wire[pick[spec.which]], _motion(spec.motion), tuple(rims[spec.which])))
+    obstacles = []
+    for o in scene.boundaries.obstacles:
+        if o.kind == "plane":
+            obstacles.append(PlaneObstacle(o.point, o.normal))
+        elif o.kind == "sphere":
+            obstacles.append(SphereObstacle(o.center, o.radius))
+        else:
+            obstacles.append(BoxObstacle(o.lower, o.upper))
+    pokes = tuple(Poke(p.time, p.duration, p.center, p.radius, p.acceleration)
+                  for p in scene.forces.pokes)
+    return Boundaries(wires=tuple(wires), obstacles=tuple(obstacles), forces=pokes)
+
+
+def build_simulation(scene: Scene) -> Simulation:
+    """The Simulation of ``scene`` at t = 0 (after the scene's relaxation run, if any)."""
+    state = build_state(scene)
+    sim = Simulation(
+        state, build_parameters(scene), _boundaries(scene, state),
+        enclosed="all" if scene.gas.enclosed else (),
+        outside_pressure=scene.gas.outside_pressure, adiabatic_index=scene.gas.adiabatic_index,
+        gas_reference=scene.gas.reference_point, seed=scene.geometry.seed,
+    )
+    if scene.solver.relax_time > 0.0:
+        sim.relax(scene.solver.relax_time, scene.solver.relax_damping_time)
+    return sim

@@ -1,0 +1,134 @@
+"""Load a scene from a preset name or a TOML file, apply ``key.path=value`` overrides, validate.
+
+Every error is a ``SceneError`` (a ValueError) that names the file, the key path, the value and
+what is allowed; an unknown key comes with a did-you-mean suggestion.
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ValidationError
+
+from lamella.scene.schema import Scene
+
+__all__ = ["SceneError", "load_scene", "parse_override", "preset_names", "preset_path"]
+
+PRESETS = Path(__file__).parent / "presets"
+
+
+class SceneError(ValueError):
+    """A scene that cannot be used, with a message that says where and why."""
+
+
+def preset_names() -> list[str]:
+    """The names of the shipped presets, sorted."""
+    return sorted(p.stem for p in PRESETS.glob("*.toml"))
+
+
+def preset_path(name: str) -> Path:
+    """The TOML file of preset ``name``; SceneError listing the presets if there is none."""
+    path = PRESETS / f"{name}.toml"
+    if not path.is_file():
+        close = difflib.get_close_matches(name, preset_names(), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise SceneError(f"{name!r} is neither a scene file nor a preset{hint}; presets: "
+                         f"{', '.join(preset_names())}")
+    return path
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``key.path=value`` from the command line: the value is read as a TOML value (numbers,
+    booleans, strings in quotes, arrays), else taken as a bare string."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise SceneError(f"--set {text!r}: allowed: key.path=value, e.g. solver.courant=0.5")
+    try:
+        parsed = tomllib.loads(f"v = {value.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        parsed = value.strip()
+    return key.strip(), parsed
+
+
+def _apply(raw: dict, key: str, value: Any, source: str) -> None:
+    parts = key.split(".")
+    node = raw
+    for depth, part in enumerate(parts[:-1]):
+        child = node.setdefault(part, {})
+        if not isinstance(child, dict):
+            raise SceneError(f"{source}: override {key!r}: {'.'.join(parts[:depth + 1])} is "
+                             "not a table")
+        node = child
+    node[parts[-1]] = value
+
+
+def _model_at(loc: tuple) -> type[BaseModel] | None:
+    """The model class of the table at ``loc`` (for did-you-mean)."""
+    model: Any = Scene
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        field = model.model_fields.get(part) if isinstance(model, type) else None
+        if field is None:
+            return None
+        annotation = field.annotation
+        candidates = [annotation, *getattr(annotation, "__args__", ())]
+        for args in list(candidates):
+            candidates.extend(getattr(args, "__args__", ()))
+        model = next((c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)),
+                     None)
+        if model is None:
+            return None
+    return model
+
+
+def _describe(error: dict, source: str) -> str:
+    loc = tuple(error["loc"])
+    path = ".".join(str(p) for p in loc) or "(top level)"
+    kind = error["type"]
+    if kind == "extra_forbidden":
+        parent = _model_at(loc[:-1])
+        names = list(parent.model_fields) if parent else []
+        close = difflib.get_close_matches(str(loc[-1]), names, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        return f"{source}: {path}: unknown key{hint} (allowed: {', '.join(names)})"
+    if kind == "missing":
+        return f"{source}: {path}: required key is missing"
+    value = error.get("input")
+    message = error["msg"]
+    if kind == "value_error":
+        message = message.removeprefix("Value error, ")
+    return f"{source}: {path}: {message} (value {value!r})"
+
+
+def validate(raw: Mapping, source: str) -> Scene:
+    """A Scene from a parsed TOML document; SceneError listing every problem otherwise."""
+    try:
+        return Scene.model_validate(raw)
+    except ValidationError as exc:
+        lines = [_describe(e, source) for e in exc.errors()]
+        raise SceneError("\n".join(lines)) from None
+
+
+def load_scene(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None) -> Scene:
+    """The validated scene of a preset name or a TOML file, with ``overrides`` (dotted keys, as
+    ``--set``) applied before validation."""
+    path = Path(name_or_path)
+    if not path.suffix == ".toml" and not path.exists():
+        path = preset_path(str(name_or_path))
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SceneError(f"{source}: cannot be read ({exc.strerror})") from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{source}: not valid TOML: {exc}") from None
+    for key, value in (overrides or {}).items():
+        _apply(raw, key, value, source)
+    return validate(raw, source)
