@@ -22,6 +22,8 @@ from lamella.kernels import KernelKind
 from lamella.params import FilmParameters
 from lamella.physics.gas import EnclosedGas
 from lamella.physics.surfactant import with_concentration
+from lamella.runner import run
+from lamella.scene import Scene, SceneError, load_scene
 from lamella.solver import Boundaries, Simulation, SimulationError, Wire
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import PointSurface
@@ -42,6 +44,8 @@ __all__ = [
     "PointSurface",
     "PolygonRim",
     "Rotation",
+    "Scene",
+    "SceneError",
     "ScriptedPath",
     "Simulation",
     "SimulationError",
@@ -49,6 +53,8 @@ __all__ = [
     "Translation",
     "Wire",
     "__version__",
+    "load_scene",
+    "run",
     "sample",
     "with_concentration",
 ]

@@ -95,3 +95,9 @@ def test_schema_has_units_in_descriptions():
     schema = json.dumps(Scene.model_json_schema())
     for unit in ("m/s^2", "kg/m^3", "Pa s", "mol/m^2", "N/m", " m."):
         assert unit in schema
+
+
+def test_scene_format_doc_is_generated_from_the_schema():
+    from lamella.scene import docs
+
+    assert docs.main(["--check"]) == 0, "run: python -m lamella.scene.docs"

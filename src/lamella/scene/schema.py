@@ -28,6 +28,8 @@ class Table(BaseModel):
 
 
 class SceneInfo(Table):
+    """What the scene is."""
+
     name: str = Field(description="Scene name (the preset's name for presets).")
     description: str = Field("", description="What the scene shows.")
     paper_figure: str = Field("", description="The figure of Wang et al. 2021 it mirrors, if any.")
@@ -37,6 +39,8 @@ class SceneInfo(Table):
 
 
 class Perturbation(Table):
+    """An initial shape perturbation."""
+
     kind: Literal["none", "l2_mode", "square_mode"] = Field(
         "none", description="Initial shape perturbation: 'l2_mode' (the lowest coupled l = 2 "
         "shape mode of a sphere), 'square_mode' (the fundamental membrane mode of a square).")
@@ -44,6 +48,8 @@ class Perturbation(Table):
 
 
 class Geometry(Table):
+    """The sampled surface, its resolution and its placement."""
+
     kind: Literal["sphere", "hemisphere", "disk", "square", "catenoid", "ellipsoid"] = Field(
         description="The sampled surface.")
     spacing: Positive = Field(description="Particle spacing (sqrt of the area per particle), m.")
@@ -74,12 +80,16 @@ class Geometry(Table):
 
 
 class SurfactantSpot(Table):
+    """A spot of more (or less) surfactant with a smooth edge."""
+
     center: Vector = Field(description="Centre of the spot, m (before nothing: world frame).")
     radius: Positive = Field(description="Radius of the spot, m (a smooth cosine edge).")
     concentration: NonNegative = Field(description="Concentration at its centre, mol/m^2.")
 
 
 class Film(Table):
+    """The liquid and the surfactant on the film at t = 0."""
+
     thickness: Positive = Field(5e-7, description="Total film thickness, m.")
     upper_thickness: Positive | None = Field(
         None, description="If set, the thickness of the film above z = 0 (world frame), m: a "
@@ -92,11 +102,15 @@ class Film(Table):
 
 
 class Fluid(Table):
+    """The liquid."""
+
     density: Positive = Field(1000.0, description="Liquid density, kg/m^3.")
     viscosity: NonNegative = Field(1e-3, description="Dynamic viscosity, Pa s.")
 
 
 class Surfactant(Table):
+    """The surfactant's equation of state and transport."""
+
     equation_of_state: Literal["linear", "langmuir"] = Field(
         "linear", description="gamma(Gamma): 'linear' gamma0 - R T Gamma or 'langmuir' "
         "gamma0 + R T Gamma_inf ln(1 - Gamma/Gamma_inf).")
@@ -108,6 +122,8 @@ class Surfactant(Table):
 
 
 class Gas(Table):
+    """Gas enclosed by a closed film."""
+
     enclosed: bool = Field(False, description="The film encloses gas (a bubble), at rest with "
                            "its Laplace pressure at t = 0.")
     outside_pressure: Positive = Field(101325.0, description="Pressure outside, Pa.")
@@ -119,6 +135,8 @@ class Gas(Table):
 
 
 class Air(Table):
+    """The air's inertia on the film's normal motion (potential flow)."""
+
     model: Literal["none", "bubble", "constant"] = Field(
         "none", description="Air's added mass on normal motion: 'bubble' rho_air R "
         "(1/(l+1) + 1/l) with the geometry's radius, 'constant' the value below.")
@@ -127,6 +145,8 @@ class Air(Table):
 
 
 class Motion(Table):
+    """A kinematic motion."""
+
     kind: Literal["fixed", "translation", "rotation"] = Field("fixed", description="How it moves.")
     velocity: Vector = Field((0.0, 0.0, 0.0), description="Translation velocity, m/s.")
     center: Vector = Field((0.0, 0.0, 0.0), description="Rotation centre, m.")
@@ -135,6 +155,8 @@ class Motion(Table):
 
 
 class WireSpec(Table):
+    """A wire and how it moves."""
+
     which: Literal["all", "lower", "upper"] = Field(
         "all", description="The wire particles it moves: all, or those below / above z = 0 "
         "in the sampled frame (the catenoid's two rings).")
@@ -142,6 +164,8 @@ class WireSpec(Table):
 
 
 class ObstacleSpec(Table):
+    """An analytic solid; only the keys of its kind are used."""
+
     kind: Literal["plane", "sphere", "box"] = Field(description="Analytic solid (free slip).")
     point: Vector = Field((0.0, 0.0, 0.0), description="Plane: a point on it, m.")
     normal: Vector = Field((0.0, 0.0, 1.0), description="Plane: outward normal.")
@@ -152,12 +176,16 @@ class ObstacleSpec(Table):
 
 
 class Boundaries(Table):
+    """Wires and obstacles."""
+
     wires: list[WireSpec] = Field(default_factory=list, description="Wire motions (default: "
                                   "all wires fixed).")
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
 
 
 class Poke(Table):
+    """A Gaussian push in time and space."""
+
     time: NonNegative = Field(description="Start, s.")
     duration: Positive = Field(description="Length, s.")
     center: Vector = Field(description="Where, m (world frame).")
@@ -166,12 +194,16 @@ class Poke(Table):
 
 
 class Forces(Table):
+    """Gravity and scene forces."""
+
     gravity: Vector = Field((0.0, 0.0, 0.0), description="Gravity, m/s^2 (e.g. (0, 0, -9.81)).")
     pokes: list[Poke] = Field(default_factory=list, description="Gaussian pushes in time and "
                               "space.")
 
 
 class Solver(Table):
+    """Numerical parameters (each named, each documented in docs/design/dynamics.md)."""
+
     courant: Annotated[float, Field(gt=0, le=1)] = Field(0.8, description="dt = courant x the "
                                                          "smallest stability bound.")
     max_dt: Positive = Field(1e-3, description="Largest time step, s.")
@@ -192,6 +224,8 @@ class Solver(Table):
 
 
 class Output(Table):
+    """What the run folder gets."""
+
     frames: Annotated[int, Field(ge=1)] = Field(50, description="Frames to write.")
     frame_time: Positive = Field(1e-3, description="Simulated time per frame, s.")
     checkpoint_every: Annotated[int, Field(ge=1)] = Field(10, description="A checkpoint every "
@@ -201,6 +235,8 @@ class Output(Table):
 
 
 class Render(Table):
+    """Camera for renders (used by the rendering issue)."""
+
     camera_position: Vector | None = Field(None, description="Camera position, m.")
     camera_target: Vector | None = Field(None, description="Point the camera looks at, m.")
 
