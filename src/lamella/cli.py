@@ -104,6 +104,25 @@ def _info(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _size(text: str) -> tuple[int, int]:
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise BadInput(f"--size {text!r}: allowed: WIDTHxHEIGHT in pixels, e.g. 960x540"
+                       ) from None
+    return width, height
+
+
+def _render(args: argparse.Namespace) -> int:
+    from lamella.render.frames import render_run
+
+    paths = render_run(args.run_dir, args.frames, camera=args.camera, size=_size(args.size),
+                       color_by=args.color_by, video=args.video, out_dir=args.out)
+    print(f"lamella: {len(paths)} images in {paths[0].parent}"
+          + (f"; video {args.video}" if args.video else ""))
+    return EXIT_OK
+
+
 def _accuracy(_: argparse.Namespace) -> int:
     from lamella.accuracy import report
 
@@ -153,6 +172,16 @@ def build_parser() -> argparse.ArgumentParser:
     info = commands.add_parser("info", help="what a run folder holds")
     info.add_argument("run_dir")
     info.set_defaults(handler=_info)
+    render = commands.add_parser("render", help="preview images and a video of a run folder")
+    render.add_argument("run_dir")
+    render.add_argument("--frames", help="N or A:B (default: all)")
+    render.add_argument("--camera", help="'orbit' (turntable) or x,y,z in m (default: the "
+                        "scene's camera, else one that fits the film)")
+    render.add_argument("--size", default="960x540", help="WIDTHxHEIGHT (default 960x540)")
+    render.add_argument("--color-by", help="an attribute of the frames (default: interference)")
+    render.add_argument("--video", help="also write this .mp4 or .gif")
+    render.add_argument("--out", help="image folder (default: RUN_DIR/render)")
+    render.set_defaults(handler=_render)
     commands.add_parser(
         "accuracy", help="measure every surface operator on a sphere and a plane"
     ).set_defaults(handler=_accuracy)
@@ -165,6 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
+    from lamella.render.frames import RenderError
     from lamella.runner import CheckpointError, RunFolderError
     from lamella.scene.load import SceneError
     from lamella.solver import SimulationError
@@ -173,7 +203,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.handler(args))
-    except (BadInput, SceneError, RunFolderError, CheckpointError) as exc:
+    except (BadInput, SceneError, RunFolderError, CheckpointError, RenderError) as exc:
         if args.debug:
             raise
         print(f"lamella: error: {exc}", file=sys.stderr)

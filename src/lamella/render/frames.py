@@ -1,0 +1,215 @@
+"""``lamella render RUN_DIR``: preview images (and a video) of a run folder's frames."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from lamella.io.atomic import atomic_path
+from lamella.io.vtk import read_pvd, read_vtp
+from lamella.render.preview import AMBIENT, Camera, colorize, render_splats, view_angles
+
+__all__ = ["RenderError", "interference_colors", "render_run"]
+
+LUT_ANGLES = 24  # view-angle samples of the interference colour table, 0 to 89 degrees
+LUT_STEP = 2e-9  # thickness step of the table, m
+
+
+class RenderError(ValueError):
+    """A render that cannot be made: no frames, a bad range, an unknown attribute, an empty
+    view."""
+
+
+@dataclass
+class _Lut:
+    thickness_step: float
+    angles: np.ndarray
+    rgb: np.ndarray  # (S, A, 3)
+
+
+_LUTS: dict[float, _Lut] = {}
+
+
+def _lut(max_thickness: float) -> _Lut:
+    from lamella.render.interference import film_color
+
+    top = max(3e-6, math.ceil(max_thickness / 1e-6) * 1e-6)
+    if top not in _LUTS:
+        thickness = np.arange(0.0, top + LUT_STEP, LUT_STEP)
+        angles = np.linspace(0.0, math.radians(89.0), LUT_ANGLES)
+        rgb = np.stack([film_color(thickness, angle) for angle in angles], axis=1)
+        _LUTS[top] = _Lut(LUT_STEP, angles, rgb)
+    return _LUTS[top]
+
+
+def interference_colors(thickness: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """sRGB (N, 3) of films of ``thickness`` (m) seen at ``angles`` (rad) from their normals,
+    bilinear in a table of ``film_color`` (2 nm x 3.9 degree steps)."""
+    lut = _lut(float(np.max(thickness)) if thickness.size else 0.0)
+    x = np.clip(thickness / lut.thickness_step, 0, lut.rgb.shape[0] - 1.000001)
+    y = np.clip(angles / lut.angles[-1] * (len(lut.angles) - 1), 0, len(lut.angles) - 1.000001)
+    i, j = x.astype(int), y.astype(int)
+    fx, fy = (x - i)[:, None], (y - j)[:, None]
+    return ((1 - fx) * (1 - fy) * lut.rgb[i, j] + fx * (1 - fy) * lut.rgb[i + 1, j]
+            + (1 - fx) * fy * lut.rgb[i, j + 1] + fx * fy * lut.rgb[i + 1, j + 1])
+
+
+def _frames(run_dir: Path) -> list[tuple[float, Path]]:
+    if not run_dir.is_dir():
+        raise RenderError(f"{run_dir}: no such run folder")
+    pvd = run_dir / "film.pvd"
+    if pvd.exists():
+        entries = [(t, run_dir / f) for t, f in read_pvd(pvd)]
+    else:
+        entries = [(math.nan, p) for p in sorted((run_dir / "frames").glob("frame_*.vtp"))]
+    if not entries:
+        raise RenderError(f"{run_dir}: the run folder has no frames")
+    return entries
+
+
+def _select(entries: list, frames: str | None) -> list[int]:
+    count = len(entries)
+    if not frames:
+        return list(range(count))
+    try:
+        if ":" in frames:
+            a, b = frames.split(":", 1)
+            first = int(a) if a else 0
+            last = int(b) if b else count - 1
+        else:
+            first = last = int(frames)
+    except ValueError:
+        raise RenderError(f"--frames {frames!r}: allowed: N or A:B (frame numbers)") from None
+    if not (0 <= first <= last < count):
+        raise RenderError(f"--frames {frames!r}: outside the run's frames 0 to {count - 1}")
+    return list(range(first, last + 1))
+
+
+def _camera(run_dir: Path, positions: np.ndarray, camera: str | None) -> tuple[Camera, bool]:
+    """The camera and whether it orbits. ``camera``: None (the scene's, else fitted), "orbit",
+    or "x,y,z" (a position, m, looking at the points' centre)."""
+    if camera and camera != "orbit":
+        try:
+            position = tuple(float(v) for v in camera.split(","))
+            if len(position) != 3:
+                raise ValueError
+        except ValueError:
+            raise RenderError(f"--camera {camera!r}: allowed: 'orbit' or x,y,z in m") from None
+        centre = 0.5 * (positions.min(axis=0) + positions.max(axis=0))
+        return Camera(position, tuple(centre)), False
+    try:
+        render = json.loads((run_dir / "run.json").read_text())["scene"]["render"]
+    except (OSError, KeyError, json.JSONDecodeError):
+        render = {}
+    fitted = Camera.fit(positions)
+    if render.get("camera_position"):
+        target = render.get("camera_target") or fitted.target
+        fitted = Camera(tuple(render["camera_position"]), tuple(target))
+    return fitted, camera == "orbit"
+
+
+def _colorbar(image: np.ndarray, name: str, lo: float, hi: float) -> np.ndarray:
+    from PIL import Image, ImageDraw
+
+    height, width = image.shape[:2]
+    bar = np.linspace(1.0, 0.0, int(0.6 * height))
+    colors, _, _ = colorize(bar, 0.0, 1.0)
+    top, left = int(0.2 * height), width - 40
+    image = image.copy()
+    image[top:top + bar.size, left:left + 14] = colors[:, None, :]
+    pil = Image.fromarray((image * 255).astype(np.uint8))
+    draw = ImageDraw.Draw(pil)
+    draw.text((left - 80, top - 16), f"{name}", fill=(230, 230, 230))
+    draw.text((left - 70, top), f"{hi:.4g}", fill=(230, 230, 230))
+    draw.text((left - 70, top + bar.size - 10), f"{lo:.4g}", fill=(230, 230, 230))
+    return np.asarray(pil, dtype=np.float64) / 255.0
+
+
+def render_run(run_dir: str | Path, frames: str | None = None, *, camera: str | None = None,
+               size: tuple[int, int] = (960, 540), color_by: str | None = None,
+               video: str | Path | None = None, out_dir: str | Path | None = None,
+               fps: float = 25.0) -> list[Path]:
+    """Render frames of a run folder to PNG files (``out_dir``, default RUN_DIR/render) and,
+    with ``video`` (.mp4 or .gif), a video; returns the image paths.
+
+    ``color_by``: None for the interference colour at each splat's view angle, or the name of a
+    per-particle attribute of the frames (a colour bar is drawn). RenderError for a missing run,
+    no frames, a range outside the run, an unknown attribute or a view that shows nothing; no
+    partial video is left behind.
+    """
+    from PIL import Image
+
+    folder = Path(run_dir)
+    entries = _frames(folder)
+    chosen = _select(entries, frames)
+    width, height = size
+    if width < 16 or height < 16 or width * height > 64_000_000:
+        raise RenderError(f"--size {width}x{height}: allowed: 16x16 to 8000x8000 pixels")
+    if video is not None and Path(video).suffix.lower() not in (".mp4", ".gif"):
+        raise RenderError(f"--video {video}: allowed: a .mp4 or .gif file")
+    data = [read_vtp(entries[k][1]) for k in chosen]
+    if color_by is not None:
+        missing = [d for d in data if color_by not in d[1]]
+        if missing:
+            names = ", ".join(sorted(data[0][1]))
+            raise RenderError(f"--color-by {color_by!r}: not an attribute of the frames; "
+                              f"allowed: {names}")
+        values = np.concatenate([d[1][color_by].reshape(len(d[0]), -1) for d in data])
+        magnitude = np.linalg.norm(values, axis=1) if values.shape[1] > 1 else values[:, 0]
+        lo, hi = float(magnitude.min()), float(magnitude.max())
+    cam, orbit = _camera(folder, data[0][0], camera)
+    out = folder / "render" if out_dir is None else Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    images, paths = [], []
+    for n, (k, (positions, point_data, _)) in enumerate(zip(chosen, data, strict=True)):
+        view = cam.orbit(2 * math.pi * n / len(chosen)) if orbit else cam
+        normals = point_data["normal"]
+        areas = point_data.get("area")
+        if areas is None:
+            raise RenderError(f"{entries[k][1]}: the frame has no 'area' attribute")
+        if color_by is None:
+            rgb = interference_colors(point_data["thickness"],
+                                      view_angles(positions, normals, view)) + AMBIENT
+        else:
+            column = point_data[color_by].reshape(len(positions), -1)
+            shown = np.linalg.norm(column, axis=1) if column.shape[1] > 1 else column[:, 0]
+            rgb, _, _ = colorize(shown, lo, hi)
+        image, hits = render_splats(positions, normals, areas, np.clip(rgb, 0, 1), view, width,
+                                    height)
+        if hits == 0:
+            raise RenderError(f"frame {k}: the camera sees no particle (camera at "
+                              f"{view.position} looking at {view.target})")
+        if color_by is not None:
+            image = _colorbar(image, color_by, lo, hi)
+        pixels = (image * 255 + 0.5).astype(np.uint8)
+        path = out / f"frame_{k:05d}.png"
+        with atomic_path(path, suffix=".png") as tmp:
+            Image.fromarray(pixels).save(tmp)
+        paths.append(path)
+        images.append(pixels)
+    if video is not None:
+        write_video(Path(video), images, fps)
+    return paths
+
+
+def write_video(path: Path, images: list[np.ndarray], fps: float) -> None:
+    """An .mp4 (H.264 through imageio-ffmpeg) or .gif of the images, written to a temporary
+    name and renamed: a failure leaves no partial video."""
+    import imageio.v2 as imageio
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path, suffix=path.suffix) as tmp:
+        if path.suffix.lower() == ".gif":
+            imageio.mimsave(tmp, images, duration=1.0 / fps, loop=0)
+        else:
+            even = [im[: im.shape[0] // 2 * 2, : im.shape[1] // 2 * 2] for im in images]
+            with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7,
+                                    macro_block_size=2, format="FFMPEG") as writer:
+                for im in even:
+                    writer.append_data(im)
+    os.utime(path)
