@@ -4,13 +4,27 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench pictures clean blender-env
+
+# Blender's Python module (bpy) for `lamella.render.blender` (Cycles renders), in its own venv:
+# bpy pins its own numpy and must not share .venv. 5.0.1 is a cp311 wheel of ~370 MB.
+BLENDER_VENV  := .venv-blender
+BLENDER_STAMP := $(BLENDER_VENV)/.installed
+BPY_VERSION   ?= 5.0.1
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
+
+$(BLENDER_STAMP):
+	test -x $(BLENDER_VENV)/bin/python || $(PYTHON) -m venv $(BLENDER_VENV)
+	$(BLENDER_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(BLENDER_VENV)/bin/python -m pip install --quiet 'bpy==$(BPY_VERSION)' numpy
+	touch $(BLENDER_STAMP)
+
+blender-env: $(BLENDER_STAMP)
 
 demo: $(STAMP)
 	$(VENV)/bin/lamella demo
@@ -24,6 +38,10 @@ test: $(STAMP) lint
 bench: $(STAMP)
 	$(PY) benchmarks/bench_core.py --out benchmarks/results/bench_core.json
 	$(PY) benchmarks/bench_step.py --out benchmarks/results/bench_step.json
+	$(PY) benchmarks/bench_render.py --out benchmarks/results/bench_render.json
+
+pictures: $(STAMP)
+	$(PY) -m lamella.render.gallery docs/images
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info .pytest_cache

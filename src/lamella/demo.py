@@ -1,7 +1,7 @@
 """``lamella demo`` (``make demo``): the ``oscillating_bubble`` preset into a run folder. A 1 cm
 soap bubble (500 nm, gamma 0.03 N/m, E 0.02 N/m, with the air's added mass) starts in its lowest
 l = 2 shape mode; the demo prints the measured frequency against the coupled normal-tangential
-theory, then where the files are and how to open them."""
+theory, writes a preview video, then says where the files are and how to open them."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from lamella.analytic import coupled_shape_modes, shape_amplitude
+from lamella.render.frames import render_run
 from lamella.runner import run as run_scene
 from lamella.scene import load_scene
 from lamella.scene.builders import _air_mass, _working_point
@@ -55,10 +56,14 @@ def run(out_dir: str | Path = "runs/demo", periods: float = 2.5, spacing: float 
     print(f"measured omega {measured:.1f} rad/s, theory {omegas[0]:.1f} rad/s "
           f"({measured / omegas[0] - 1:+.2%}); Laplace pressure 4 gamma/R = "
           f"{4 * tension / scene.geometry.radius:.3f} Pa; {time.perf_counter() - start:.1f} s")
+    video = out / "oscillating_bubble.mp4"
+    render_run(out, size=(640, 360), video=video, fps=20)
+    print(f"video: {video.resolve()} (interference colours, {len(signal) + 1} frames)")
     print(f"files in {out.resolve()}:\n"
           f"  film.pvd    ParaView: File > Open, then Apply (point data: thickness_nm, ...)\n"
           f"  film.usdc   Blender: File > Import > Universal Scene Description; Houdini: "
           f"File > Import or a USD Import LOP\n"
-          f"  frames/     one .vtp per frame; checkpoints/ to resume; run.json the record\n"
+          f"  frames/     one .vtp per frame; render/ the preview images; checkpoints/ to "
+          f"resume; run.json the record\n"
           f"  lamella info {out}")
     return 0

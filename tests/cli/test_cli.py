@@ -41,3 +41,4 @@ def test_demo_rings_a_bubble(capsys, tmp_path):
     theory = float(out.split("theory ")[1].split()[0])
     assert abs(measured / theory - 1) < 0.1  # a coarse, short run: the right tone
     assert (tmp_path / "demo" / "film.pvd").is_file() and "film.usdc" in out
+    assert (tmp_path / "demo" / "oscillating_bubble.mp4").stat().st_size > 0

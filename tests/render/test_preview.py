@@ -70,7 +70,7 @@ def test_render_images_and_videos(run_folder, tmp_path):
         ({"frames": "2:9"}, "outside the run's frames 0 to 3"),
         ({"frames": "x"}, "allowed: N or A:B"),
         ({"color_by": "colour"}, "not an attribute of the frames; allowed: .*thickness_nm"),
-        ({"camera": "0,0,-1e-9"}, "sees no particle"),
+        ({"camera": "1e6,0,0"}, "sees no particle"),  # too far: smaller than a pixel
         ({"camera": "1,2"}, "allowed: 'orbit' or x,y,z"),
         ({"video": "out.avi"}, "allowed: a .mp4 or .gif"),
     ],

@@ -39,9 +39,9 @@ __all__ = [
 DEFAULT_EXPOSURE = 10.0
 """Default factor on XYZ before sRGB encoding (dimensionless). A water film reflects at most
 4 r^2 / (1 + r^2)^2 ~ 7.7 % at normal incidence (n = 1.33), so unexposed colours would be near
-black. With 6.0 the brightest first-order colours at normal incidence (the white/straw-yellow
-band at 100-250 nm, peak linear channel ~0.96) come out vivid and unclipped; brighter oblique
-views are gamut-mapped (see ``film_color``)."""
+black. With 10.0 the brightest colours at normal incidence (first-order white and yellow at
+100-160 nm: peak linear channel 0.94; the brightest of all, second order near 570 nm: 0.99) stay
+unclipped; oblique views reflect more (s light) and get gamut-mapped (see ``film_color``)."""
 
 _WAVELENGTHS_NM = np.arange(360.0, 781.0, 1.0)
 _CHUNK = 4096  # films per block in film_xyz: bounds the (block, wavelength) temporaries
@@ -81,7 +81,7 @@ def _checked(value: ArrayLike, name: str, low: float, high: float = math.inf, *,
     bad |= arr >= high if high_open else arr > high
     if np.any(bad):
         shown = arr if arr.ndim == 0 else arr[bad].flat[0]
-        lo, hi = "(" if low_open else "[", ")" if high_open else "]"
+        lo, hi = "(" if low_open else "[", ")" if high_open or high == math.inf else "]"
         raise ValueError(f"{name} must be finite and in {lo}{low:g}, {high:g}{hi}{unit}, "
                          f"got {float(shown)!r}")
     return arr
@@ -192,9 +192,10 @@ def lookup_color(thickness_m: ArrayLike,
                  table: tuple[NDArray[np.float64], NDArray[np.float64]]) -> NDArray[np.float64]:
     """sRGB (..., 3) by linear interpolation in a ``color_table`` (fast path for many particles).
 
-    Thicknesses (m, finite, >= 0) beyond the table's last entry get its last colour. With the
-    default table (1 nm steps to 1.5 um) every channel is within 0.01 of ``film_color`` for
-    h >= 10 nm and within 0.02 below (the sRGB curve is steep near black); tested.
+    Thicknesses (m, finite, >= 0) beyond the table's last entry get its last colour. Error vs
+    ``film_color`` with the default 1 nm table (measured at 0, 30, 60 degrees; tested): 99 % of
+    thicknesses within 0.002 per channel, RMS ~4e-4, worst 0.04 (~10/255), reached only next to
+    the kinks where a channel is gamut-clipped at 0 (the sRGB curve is steep there).
     """
     h = _checked(thickness_m, "thickness_m", 0.0, unit=" m")
     thickness, rgb = (np.asarray(a, dtype=float) for a in table)

@@ -56,7 +56,7 @@ class Camera:
         sphere just fits the view (times ``margin``)."""
         lo, hi = positions.min(axis=0), positions.max(axis=0)
         centre = 0.5 * (lo + hi)
-        radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-9)
+        radius = max(float(np.linalg.norm(positions - centre, axis=1).max()), 1e-9)
         d = np.asarray(direction, dtype=np.float64)
         d /= np.linalg.norm(d)
         distance = margin * radius / math.sin(math.radians(fov_deg) / 2)
