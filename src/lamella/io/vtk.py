@@ -3,7 +3,9 @@ that lists the frames with their times. Written without the ``vtk`` package.
 
 Every array is inline ``format="binary"``: base64 of a UInt64 little-endian byte count followed
 by the raw little-endian values, uncompressed, so that float64 data keep full precision. Each
-particle is a point and a vertex cell (``<Verts>``), which ParaView draws directly.
+particle is a point and a vertex cell (``<Verts>``), which ParaView draws directly; a file may
+also hold polygons (``<Polys>``, e.g. the triangles of ``lamella.render.mesh``), with or
+without the vertex cells.
 
 Field data (one value or list per file, e.g. the time in s or the lamella version) go to
 ``<FieldData>``: a str or a list of str as a VTK ``String`` array (UTF-8, each value ending in a
@@ -12,8 +14,8 @@ a float as Float64 and a 1-D numeric array as its own type. Single values carry 
 attribute ``LamellaKind="scalar"`` (ignored by VTK) so that ``read_vtp`` gives back a str, int
 or float rather than a list or an array of one.
 
-``read_vtp`` and ``read_pvd`` read exactly these files back (for resuming and ``lamella info``);
-they are not general VTK readers.
+``read_vtp``, ``read_vtp_polys`` and ``read_pvd`` read exactly these files back (for resuming
+and ``lamella info``); they are not general VTK readers.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ import numpy as np
 
 from lamella.io.atomic import atomic_write_bytes
 
-__all__ = ["FieldValue", "read_pvd", "read_vtp", "write_pvd", "write_vtp"]
+__all__ = ["FieldValue", "read_pvd", "read_vtp", "read_vtp_polys", "write_pvd", "write_vtp"]
 
 FieldValue = str | int | float | list[str] | np.ndarray
 """A field-data value as ``read_vtp`` returns it."""
@@ -138,11 +140,33 @@ def _field_array(indent: str, name: str, value: object) -> list[str]:
     return _data_array(indent, vtk_type, name, array, f' NumberOfTuples="{len(array)}"')
 
 
+def _polygons(polys: object, n: int) -> np.ndarray:
+    """``polys`` as a (P, k) int64 array of vertex indices below n, k >= 3, else ValueError."""
+    try:
+        array = np.asarray(polys)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"polys: cannot be read as an integer array ({exc})") from None
+    if array.ndim != 2 or array.shape[1] < 3:
+        raise ValueError(f"polys: expected shape (P, k) with k >= 3, got {array.shape}")
+    if array.dtype.kind not in "iu":
+        if array.size:
+            raise ValueError(f"polys: dtype {array.dtype}; allowed: integer vertex indices")
+        array = array.astype(np.int64)
+    array = array.astype(np.int64)
+    if array.size and (array.min() < 0 or array.max() >= n):
+        bad = int(array.min()) if array.min() < 0 else int(array.max())
+        raise ValueError(f"polys: vertex index {bad} out of range for {n} points")
+    return array
+
+
 def write_vtp(
     path: str | os.PathLike[str],
     positions: np.ndarray,
     point_data: Mapping[str, np.ndarray],
     field_data: Mapping[str, object] | None = None,
+    *,
+    polys: np.ndarray | None = None,
+    verts: bool = True,
 ) -> None:
     """Write particles as a VTK XML PolyData file (``.vtp``), atomically.
 
@@ -154,10 +178,14 @@ def write_vtp(
             as Int8...Int64 / UInt8...UInt64 by dtype, bool as UInt8.
         field_data: per-file values: str, int (Int64), float (Float64), a sequence of str, or a
             1-D numeric array.
+        polys: optional (P, k) polygons, k >= 3 vertex indices into ``positions`` each (e.g.
+            triangles), written as ``<Polys>`` (Int64 connectivity and offsets).
+        verts: write each particle as a vertex cell (``<Verts>``, the default); with False the
+            file's only cells are the polygons.
 
     Raises:
-        ValueError: a shape, length, dtype or name is wrong, or a position is not finite; the
-            message names the array.
+        ValueError: a shape, length, dtype or name is wrong, a position is not finite or a
+            polygon's vertex index is out of range; the message names the array.
         OSError: the file cannot be written.
     """
     try:
@@ -170,6 +198,9 @@ def write_vtp(
         bad = int(np.flatnonzero(~np.all(np.isfinite(points), axis=1))[0])
         raise ValueError(f"positions: not finite (first at particle {bad}: {points[bad]})")
     n = points.shape[0]
+    polygons = None if polys is None else _polygons(polys, n)
+    n_polys = 0 if polygons is None else polygons.shape[0]
+    n_verts = n if verts else 0
 
     lines = [
         '<?xml version="1.0"?>',
@@ -183,8 +214,8 @@ def write_vtp(
             lines += _field_array("      ", _check_name("field_data", name), value)
         lines.append("    </FieldData>")
     lines += [
-        f'    <Piece NumberOfPoints="{n}" NumberOfVerts="{n}" NumberOfLines="0"'
-        ' NumberOfStrips="0" NumberOfPolys="0">',
+        f'    <Piece NumberOfPoints="{n}" NumberOfVerts="{n_verts}" NumberOfLines="0"'
+        f' NumberOfStrips="0" NumberOfPolys="{n_polys}">',
         "      <PointData>",
     ]
     for name, value in point_data.items():
@@ -202,10 +233,25 @@ def write_vtp(
         "      <Points>",
         *_data_array("        ", "Float64", "Points", np.ascontiguousarray(points, dtype="<f8")),
         "      </Points>",
-        "      <Verts>",
-        *_data_array("        ", "Int64", "connectivity", np.arange(n, dtype="<i8")),
-        *_data_array("        ", "Int64", "offsets", np.arange(1, n + 1, dtype="<i8")),
-        "      </Verts>",
+    ]
+    if verts:
+        lines += [
+            "      <Verts>",
+            *_data_array("        ", "Int64", "connectivity", np.arange(n, dtype="<i8")),
+            *_data_array("        ", "Int64", "offsets", np.arange(1, n + 1, dtype="<i8")),
+            "      </Verts>",
+        ]
+    if polygons is not None:
+        size = polygons.shape[1]
+        lines += [
+            "      <Polys>",
+            *_data_array("        ", "Int64", "connectivity",
+                         np.ascontiguousarray(polygons.ravel(), dtype="<i8")),
+            *_data_array("        ", "Int64", "offsets",
+                         np.arange(1, n_polys + 1, dtype="<i8") * size),
+            "      </Polys>",
+        ]
+    lines += [
         "    </Piece>",
         "  </PolyData>",
         "</VTKFile>",
@@ -425,6 +471,51 @@ def read_vtp(
                 value = array
         field_data[name] = value
     return positions, point_data, field_data
+
+
+def read_vtp_polys(path: str | os.PathLike[str]) -> np.ndarray:
+    """The polygons (``<Polys>``) of a ``.vtp`` file written by ``write_vtp``.
+
+    Returns:
+        (P, k) int64 vertex indices; shape (0, 3) when the file has no polygons.
+
+    Raises:
+        ValueError: the file is not such a file or is damaged, its polygons do not all have
+            the same number of vertices, or an index is out of range; the message names the
+            file.
+        OSError: the file cannot be opened.
+    """
+    file = Path(path)
+    root = _parse(file, "PolyData")
+    header_type = root.get("header_type", "UInt32")
+    if header_type not in _HEADER:
+        raise ValueError(f"{file}: header_type {header_type!r} is not supported")
+    header = _HEADER[header_type]
+    pieces = root.findall("PolyData/Piece")
+    if len(pieces) != 1:
+        raise ValueError(f"{file}: {len(pieces)} <Piece> elements, expected exactly 1")
+    piece = pieces[0]
+    n = _int_attribute(file, piece, "NumberOfPoints")
+    count = _int_attribute(file, piece, "NumberOfPolys", 0)
+    element = piece.find("Polys")
+    if element is None or count == 0:
+        return np.zeros((0, 3), dtype=np.int64)
+    arrays = {array.get("Name"): array for array in element.findall("DataArray")}
+    if "connectivity" not in arrays or "offsets" not in arrays:
+        raise ValueError(f"{file}: <Polys> lacks its connectivity or offsets array")
+    connectivity = _read_array(file, arrays["connectivity"], "Polys connectivity", header,
+                               None).astype(np.int64)
+    offsets = _read_array(file, arrays["offsets"], "Polys offsets", header,
+                          count).astype(np.int64)
+    sizes = np.diff(np.concatenate([[0], offsets]))
+    if offsets[-1] != connectivity.size or sizes.min() < 3 or np.any(sizes != sizes[0]):
+        raise ValueError(
+            f"{file}: Polys: the offsets do not split the {connectivity.size} indices into "
+            "polygons of one size >= 3"
+        )
+    if connectivity.min() < 0 or connectivity.max() >= n:
+        raise ValueError(f"{file}: Polys: a vertex index is out of range for {n} points")
+    return connectivity.reshape(count, int(sizes[0]))
 
 
 def read_pvd(path: str | os.PathLike[str]) -> list[tuple[float, str]]:

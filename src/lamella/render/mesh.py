@@ -67,6 +67,7 @@ DEFAULT_COCIRCULAR_TOLERANCE = 1e-2
 """Relative slack on a Voronoi vertex's squared circle radius within which further neighbours
 count as cocircular (an ambiguous triangulation)."""
 
+_MAX_KEYED = 2_000_000  # up to this many particles a triangle's key (a n + b) n + c fits int64
 _TINY = 1e-12  # neighbours closer than this fraction of r_c (projected) are skipped
 
 
@@ -260,15 +261,14 @@ def _fill_small_holes(triangles: np.ndarray, points: np.ndarray, radius: float) 
     heads = triangles.ravel()
     tails = triangles[:, [1, 2, 0]].ravel()
     n = points.shape[0]
-    directed = set((heads * n + tails).tolist())
-    boundary = [(int(u), int(v)) for u, v in zip(heads, tails, strict=True)
-                if int(v) * n + int(u) not in directed]
-    if not boundary:
+    open_edge = ~np.isin(tails * n + heads, heads * n + tails)
+    if not open_edge.any():
         return triangles
     outgoing: dict[int, list[int]] = {}
-    for u, v in boundary:
+    for u, v in zip(heads[open_edge].tolist(), tails[open_edge].tolist(), strict=True):
         outgoing.setdefault(u, []).append(v)
-    edges = set((np.minimum(heads, tails) * n + np.maximum(heads, tails)).tolist())
+    edges = set((np.minimum(heads, tails) * n + np.maximum(heads, tails))[
+        np.isin(heads, list(outgoing)) | np.isin(tails, list(outgoing))].tolist())
     seen: set[int] = set()
     added: list[tuple[int, int, int]] = []
 
@@ -385,7 +385,12 @@ def film_mesh(
     if proposed.shape[0] == 0:
         return np.zeros((0, 3), dtype=np.int64)
     proposed.sort(axis=1)
-    candidates, votes = np.unique(proposed, axis=0, return_counts=True)
+    if n <= _MAX_KEYED:
+        keys, votes = np.unique((proposed[:, 0] * n + proposed[:, 1]) * n + proposed[:, 2],
+                                return_counts=True)
+        candidates = np.column_stack([keys // (n * n), keys // n % n, keys % n])
+    else:
+        candidates, votes = np.unique(proposed, axis=0, return_counts=True)
 
     a, b, c = (points[candidates[:, k]] for k in range(3))
     lengths2 = np.column_stack([np.einsum("ij,ij->i", b - a, b - a),

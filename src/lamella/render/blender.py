@@ -1,0 +1,317 @@
+"""Realistic renders of a run's film through Blender Cycles (thin-film Principled BSDF).
+
+Lamella's own Python prepares the geometry: per frame the film mesh (``film_mesh``, support
+radius 3 sqrt(median particle area), m) with the per-vertex thickness in nm and the normals,
+written as ``.npz`` files with a JSON job into a temporary folder; then ONE Blender process
+(``find_blender``) runs ``blender_scene.py`` on the job and renders every frame (see that file
+for the scene: material, studio light, colour management). Blender is optional and lives
+outside lamella's environment: ``make blender-env`` installs the ``bpy`` module into its own
+virtual environment ``.venv-blender`` (bpy pins its own numpy).
+
+Outputs (default RUN_DIR/render_cycles): ``frame_NNNNN.png`` per frame and ``scene.blend``
+(the last frame's mesh, the material, light, camera and render settings). Images and the
+.blend are moved into place only after Blender succeeded.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from lamella.io.vtk import read_vtp
+from lamella.render.frames import RenderError, _camera, _frames
+from lamella.render.interference import DEFAULT_EXPOSURE
+from lamella.render.preview import Camera
+
+__all__ = ["BACKDROP", "find_blender", "render_cycles", "render_meshes"]
+
+ENV_VAR = "LAMELLA_BLENDER_PYTHON"
+SCENE_SCRIPT = Path(__file__).with_name("blender_scene.py")
+BACKDROP = 0.01  # studio backdrop radiance relative to the white light (dimensionless)
+SUPPORT_FACTOR = 3.0  # film_mesh support radius per sqrt(median particle area)
+STDERR_TAIL = 3000  # characters of Blender's stderr quoted in a RenderError
+INSTALL_HINT = ("install Blender's Python module with `make blender-env` (bpy==5.0.1 in "
+                ".venv-blender), or set LAMELLA_BLENDER_PYTHON to a python that can import "
+                "bpy, or put a `blender` (4.2 or later) on PATH")
+
+
+def _venv_python(root: Path) -> Path:
+    return root / ".venv-blender" / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
+
+
+def find_blender() -> list[str] | None:
+    """The command prefix that runs a Python script with bpy, or None if there is none.
+
+    In order: ``$LAMELLA_BLENDER_PYTHON`` (a python that can import bpy), ``.venv-blender``'s
+    python in the repository or in the current working folder, then a ``blender`` binary on
+    PATH (``blender -b --python-exit-code 1 --python``). The script path and ``-- JOB.json``
+    are appended by the caller. Nothing is started: a python is only checked to exist.
+    """
+    given = os.environ.get(ENV_VAR)
+    if given and os.access(given, os.X_OK) and Path(given).is_file():
+        return [given]
+    repo = Path(__file__).resolve().parents[3]
+    for root in (repo, Path.cwd()):
+        python = _venv_python(root)
+        if python.is_file() and os.access(python, os.X_OK):
+            return [str(python)]
+    blender = shutil.which("blender")
+    if blender:
+        return [blender, "-b", "--python-exit-code", "1", "--python"]
+    return None
+
+
+def _camera_entry(camera: Camera, distance_hint: float) -> dict:
+    """The job's camera: camera-to-world matrix (Blender camera axes), fov (deg), clip (m)."""
+    eye, right, up, forward = camera.basis()
+    matrix = np.eye(4)
+    matrix[:3, 0], matrix[:3, 1], matrix[:3, 2], matrix[:3, 3] = right, up, -forward, eye
+    reach = max(distance_hint, float(np.linalg.norm(np.subtract(camera.target, eye))), 1e-6)
+    return {"matrix": matrix.tolist(), "fov_deg": float(camera.fov_deg),
+            "position": [float(v) for v in camera.position],
+            "target": [float(v) for v in camera.target],
+            "clip": [reach * 1e-4, reach * 1e3]}
+
+
+def _oriented(points: np.ndarray, triangles: np.ndarray, normals: np.ndarray | None
+              ) -> np.ndarray:
+    """Triangles wound so that their geometric normals agree with the mean vertex normal."""
+    if normals is None or len(triangles) == 0:
+        return triangles
+    a, b, c = (points[triangles[:, k]] for k in range(3))
+    face = np.cross(b - a, c - a)
+    mean = normals[triangles].sum(axis=1)
+    flip = np.einsum("ij,ij->i", face, mean) < 0
+    out = triangles.copy()
+    out[flip] = out[flip][:, [0, 2, 1]]
+    return out
+
+
+def _write_mesh(path: Path, points, triangles, thickness_nm, normals=None) -> float:
+    """One frame's ``.npz``; returns the mesh's bounding radius (m)."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    if len(triangles) == 0:
+        raise RenderError(f"{path.stem}: the film mesh has no triangles")
+    if triangles.min() < 0 or triangles.max() >= len(points):
+        raise RenderError(f"{path.stem}: triangle indices outside the {len(points)} points")
+    thickness = np.broadcast_to(np.asarray(thickness_nm, dtype=np.float64), (len(points),))
+    arrays = {"points": points, "triangles": _oriented(points, triangles, normals),
+              "thickness_nm": np.ascontiguousarray(thickness)}
+    if normals is not None:
+        arrays["normals"] = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    np.savez(path, **arrays)
+    return 0.5 * float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
+
+
+def _run_job(work: Path, frames: list[dict], size: tuple[int, int], samples: int,
+             blend: Path | None, environment: str, backdrop: float, exposure: float,
+             denoise: bool, timeout: float | None) -> None:
+    """Write the job JSON in ``work`` and run Blender on it; RenderError on failure."""
+    prefix = find_blender()
+    if prefix is None:
+        hint = ""
+        if os.environ.get(ENV_VAR):
+            hint = f" ({ENV_VAR}={os.environ[ENV_VAR]} is not an executable file)"
+        raise RenderError(f"no Blender found{hint}: {INSTALL_HINT}")
+    width, height = (int(v) for v in size)
+    if width < 4 or height < 4 or width * height > 64_000_000:
+        raise RenderError(f"size {width}x{height}: allowed: 4x4 to 8000x8000 pixels")
+    if int(samples) < 1:
+        raise RenderError(f"samples {samples}: allowed: an integer >= 1")
+    if environment not in ("studio", "uniform"):
+        raise RenderError(f"environment {environment!r}: allowed: 'studio', 'uniform'")
+    job = {"size": [width, height], "samples": int(samples), "denoise": bool(denoise),
+           "exposure": float(exposure), "thin_film_ior": 1.33, "threads": 0,
+           "environment": {"kind": environment, "backdrop": float(backdrop)},
+           "frames": frames, "blend": None if blend is None else str(blend)}
+    job_file = work / "job.json"
+    job_file.write_text(json.dumps(job, indent=1), encoding="utf-8")
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    command = [*prefix, str(SCENE_SCRIPT), "--", str(job_file)]
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, env=env, cwd=work,
+                              timeout=timeout, check=False)
+    except subprocess.TimeoutExpired:
+        raise RenderError(f"Blender did not finish within {timeout} s ({' '.join(command)})"
+                          ) from None
+    except OSError as exc:
+        raise RenderError(f"cannot start Blender ({' '.join(prefix)}): {exc}; "
+                          f"{INSTALL_HINT}") from None
+    if done.returncode != 0:
+        tail = (done.stderr.strip() or done.stdout.strip())[-STDERR_TAIL:]
+        raise RenderError(f"Blender failed (exit status {done.returncode}, "
+                          f"{' '.join(command)}):\n{tail}")
+    missing = [f["output"] for f in frames if not Path(f["output"]).is_file()]
+    if missing:
+        raise RenderError(f"Blender exited normally but wrote no {missing[0]}")
+
+
+def _publish(work: Path, pairs: list[tuple[Path, Path]]) -> None:
+    """Move finished files from the work folder to their places (same file system)."""
+    for made, final in pairs:
+        final.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(made, final)
+
+
+def render_meshes(meshes: Sequence[tuple[np.ndarray, np.ndarray]],
+                  thickness_nm: Sequence[float | np.ndarray], camera: Camera,
+                  size: tuple[int, int], samples: int, out_png: str | os.PathLike[str], *,
+                  normals: Sequence[np.ndarray | None] | None = None,
+                  blend: str | os.PathLike[str] | None = None, environment: str = "studio",
+                  backdrop: float = BACKDROP, exposure: float = DEFAULT_EXPOSURE,
+                  denoise: bool = False, timeout: float | None = None) -> Path:
+    """Render given meshes together as one image (one Blender process); returns ``out_png``.
+
+    Args:
+        meshes: (points (N, 3) in m, triangles (T, 3) vertex indices) per mesh.
+        thickness_nm: per mesh a film thickness in nm, a scalar or one value per point.
+        camera: the view (m, deg).
+        size: (width, height) in pixels; samples: Cycles samples per pixel.
+        out_png: the image to write.
+        normals: None, or per mesh (N, 3) vertex normals (custom normals: smooth shading;
+            triangles are wound to agree with them); used only if every mesh has them.
+        blend: also save the scene as this .blend file.
+        environment: "studio" (white light around a dark backdrop of radiance ``backdrop``
+            relative to the light, the default) or "uniform" (white everywhere: a
+            non-absorbing film then shows no colour, R + T = 1); see ``blender_scene.py``.
+        exposure: factor on the light (dimensionless), as ``film_color``'s exposure.
+        denoise: Cycles' denoiser (off by default).
+        timeout: seconds before the Blender process is killed (None: no limit).
+
+    Raises:
+        RenderError: no Blender, bad input, or Blender failed (with the tail of its stderr).
+    """
+    out = Path(out_png)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    blend_path = None if blend is None else Path(blend)
+    points, triangles, thickness, vertex_normals = [], [], [], []
+    offset = 0
+    for k, (p, t) in enumerate(meshes):
+        p = np.asarray(p, dtype=np.float64).reshape(-1, 3)
+        points.append(p)
+        triangles.append(np.asarray(t, dtype=np.int64).reshape(-1, 3) + offset)
+        thickness.append(np.broadcast_to(np.asarray(thickness_nm[k], dtype=float), (len(p),)))
+        if normals is not None and normals[k] is not None:
+            vertex_normals.append(np.asarray(normals[k], dtype=np.float64).reshape(-1, 3))
+        offset += len(p)
+    if not points:
+        raise RenderError("render_meshes: no meshes")
+    has_normals = len(vertex_normals) == len(points)  # all meshes have normals (else none)
+    work = Path(tempfile.mkdtemp(prefix=".cycles-", dir=out.parent))
+    try:
+        all_points = np.concatenate(points)
+        radius = _write_mesh(work / "frame.npz", all_points, np.concatenate(triangles),
+                             np.concatenate(thickness),
+                             np.concatenate(vertex_normals) if has_normals else None)
+        distance = float(np.linalg.norm(np.subtract(camera.position, all_points.mean(axis=0))))
+        frames = [{"mesh": str(work / "frame.npz"), "output": str(work / "frame.png"),
+                   "camera": _camera_entry(camera, distance + radius)}]
+        made_blend = None if blend_path is None else work / "scene.blend"
+        _run_job(work, frames, size, samples, made_blend, environment, backdrop, exposure,
+                 denoise, timeout)
+        pairs = [(work / "frame.png", out)]
+        if blend_path is not None:
+            pairs.append((made_blend, blend_path))
+        _publish(work, pairs)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return out
+
+
+def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None = None,
+                  size: tuple[int, int] = (960, 540), samples: int = 32,
+                  out_dir: str | os.PathLike[str] | None = None,
+                  camera: Camera | str | None = None, *, environment: str = "studio",
+                  backdrop: float = BACKDROP, exposure: float = DEFAULT_EXPOSURE,
+                  denoise: bool = False, timeout: float | None = None) -> list[Path]:
+    """Render frames of a run folder with Blender Cycles; returns the PNG paths.
+
+    Args:
+        run_dir: a run folder (``film.pvd`` or ``frames/frame_*.vtp``).
+        frames: frame indices (0-based, in the run's frame order), None for all.
+        size: (width, height) in pixels; samples: Cycles samples per pixel.
+        out_dir: default RUN_DIR/render_cycles; gets ``frame_NNNNN.png`` (NNNNN the frame
+            index) and ``scene.blend`` (last rendered frame).
+        camera: a Camera (m, deg); None for the scene's render camera (run.json) or one
+            fitted to the first rendered frame; or the strings of ``lamella render --camera``
+            ("orbit": a turntable over the rendered frames, or "x,y,z" in m).
+        environment, backdrop, exposure, denoise, timeout: as in ``render_meshes``.
+
+    The film mesh of each frame is ``film_mesh(positions, normals, 3 sqrt(median area))``;
+    the thickness is the frames' ``thickness_nm`` (else ``thickness`` in m times 1e9).
+
+    Raises:
+        RenderError: no Blender (with how to install it), a missing run or frame, a frame
+            without triangles, or a Blender failure (with the tail of its stderr).
+    """
+    from lamella.render.mesh import film_mesh
+
+    folder = Path(run_dir)
+    entries = _frames(folder)
+    chosen = list(range(len(entries))) if frames is None else [int(k) for k in frames]
+    if not chosen:
+        raise RenderError("frames: an empty selection")
+    bad = [k for k in chosen if not 0 <= k < len(entries)]
+    if bad:
+        raise RenderError(f"frames: {bad[0]} is outside the run's frames 0 to "
+                          f"{len(entries) - 1}")
+    out = folder / "render_cycles" if out_dir is None else Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if find_blender() is None:  # fail before the meshing work
+        raise RenderError(f"no Blender found: {INSTALL_HINT}")
+    work = Path(tempfile.mkdtemp(prefix=".cycles-", dir=out))
+    try:
+        jobs, pairs, view, orbit = [], [], None, False
+        for n, k in enumerate(chosen):
+            positions, point_data, _ = read_vtp(entries[k][1])
+            for name in ("normal", "area"):
+                if name not in point_data:
+                    raise RenderError(f"{entries[k][1]}: the frame has no {name!r} attribute")
+            if "thickness_nm" in point_data:
+                thickness = np.asarray(point_data["thickness_nm"], dtype=float)
+            elif "thickness" in point_data:
+                thickness = 1e9 * np.asarray(point_data["thickness"], dtype=float)
+            else:
+                raise RenderError(f"{entries[k][1]}: the frame has no thickness attribute")
+            normals = np.asarray(point_data["normal"], dtype=float).reshape(-1, 3)
+            radius = SUPPORT_FACTOR * math.sqrt(float(np.median(point_data["area"])))
+            triangles = np.asarray(film_mesh(positions, normals, radius))
+            if view is None:
+                if isinstance(camera, Camera):
+                    view = camera
+                else:
+                    view, orbit = _camera(folder, positions, camera)
+            shot = view.orbit(2 * math.pi * n / len(chosen)) if orbit else view
+            mesh = work / f"frame_{k:05d}.npz"
+            try:
+                size_m = _write_mesh(mesh, positions, triangles, thickness, normals)
+            except RenderError as exc:
+                raise RenderError(f"frame {k}: {exc}") from None
+            centre = positions.mean(axis=0)
+            distance = float(np.linalg.norm(np.subtract(shot.position, centre))) + size_m
+            png = work / f"frame_{k:05d}.png"
+            jobs.append({"mesh": str(mesh), "output": str(png),
+                         "camera": _camera_entry(shot, distance)})
+            pairs.append((png, out / png.name))
+        _run_job(work, jobs, size, samples, work / "scene.blend", environment, backdrop,
+                 exposure, denoise, timeout)
+        pairs.append((work / "scene.blend", out / "scene.blend"))
+        _publish(work, pairs)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return [final for _, final in pairs[:-1]]
+
+
+if __name__ == "__main__":  # pragma: no cover - manual use: python -m lamella.render.blender
+    paths = render_cycles(sys.argv[1])
+    print("\n".join(str(p) for p in paths))

@@ -1,0 +1,274 @@
+"""Cycles renders of film meshes; runs INSIDE Blender's Python (bpy), never in lamella's.
+
+Usage (``lamella.render.blender`` writes the job and starts this)::
+
+    python-with-bpy blender_scene.py -- JOB.json
+    blender -b --python-exit-code 1 --python blender_scene.py -- JOB.json
+
+Only bpy, numpy, json, sys and pathlib are used: lamella is not importable here. The job JSON
+(all lengths in m, thicknesses in nm)::
+
+    {"size": [W, H] (pixels), "samples": S, "denoise": false, "exposure": 10.0,
+     "thin_film_ior": 1.33, "threads": 0 (0: all cores),
+     "environment": {"kind": "studio" | "uniform", "backdrop": 0.01},
+     "frames": [{"mesh": "frame.npz", "output": "frame.png",
+                 "camera": {"matrix": 4x4 camera-to-world (Blender camera: looks along local -Z,
+                            local +Y up), "fov_deg": vertical field of view (deg),
+                            "clip": [near, far] (m)}}],
+     "blend": "scene.blend" or null}
+
+Each ``.npz`` holds ``points`` (N, 3) m, ``triangles`` (T, 3) vertex indices, ``thickness_nm``
+(N,) and optionally ``normals`` (N, 3) unit vectors (set as custom normals: smooth shading).
+
+The scene (rebuilt per frame: one mesh object named "film"):
+
+* Material "soap film": Principled BSDF, Base Color white, Metallic 0, Roughness 0, IOR 1.0,
+  Transmission Weight 1.0 (a free film: air on both sides, so without the film there is no
+  interface at all), Thin Film Thickness from an Attribute node reading the point attribute
+  ``thickness_nm``, Thin Film IOR ``thin_film_ior``. A water film is non-absorbing: its
+  reflectance R and transmittance T add to 1 at every wavelength.
+* World: because R + T = 1, a film in a UNIFORM environment shows R of the light in front plus
+  T of the identical light behind it: plain white, no colours (``kind: "uniform"``, strength 1,
+  kept for checks). The default ``kind: "studio"`` is the soap-film photographer's set-up: a
+  dark backdrop (radiance ``backdrop``, relative to the white light) in the directions the
+  camera looks into, within about 70 degrees of its view axis (fully dark within 45 degrees,
+  i.e. direction . c <= -0.7 with c the unit vector from the camera's target towards the
+  camera; a linear ramp to full white at direction . c = -0.3), and white radiance 1 (linear
+  Rec.709 (1, 1, 1), the D65 white) everywhere else, which includes the whole hemisphere behind
+  the camera: the film's colours are the white light it reflects, seen against the dark
+  backdrop it transmits. The light turns with the camera (a camera-mounted softbox).
+* Colour management: view transform "Standard" (the plain sRGB curve, no tone mapping), look
+  None, display sRGB, gamma 1, exposure log2(``exposure``) stops: ``exposure`` is the factor
+  lamella's ``film_color`` applies to the reflected XYZ (DEFAULT_EXPOSURE = 10: a film reflects
+  at most ~8 % at normal incidence), so a face-on film against the studio light gives the
+  colours of ``film_color(h, 0)``.
+* Cycles on the CPU, ``samples`` samples per pixel, fixed seed, denoising off by default
+  (``denoise``): the denoiser would smear the thin bands of colour of a thickness gradient and
+  is not needed for these noise-free mirror paths (a smooth film reflects the environment
+  directly: the noise is in the anti-aliased edges only). Film not transparent, 8-bit RGB PNG.
+
+The .blend (``blend``) holds the last frame's mesh, the material, world, camera and render
+settings, for an artist to open in Blender.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+STUDIO_DARK = -0.7  # direction . c at and below which the studio world is the backdrop
+STUDIO_LIT = -0.3  # direction . c at and above which it is white (a linear ramp between)
+
+
+def job_path(argv: list[str]) -> Path:
+    """The job file: the first argument after "--", else argv[1]."""
+    if "--" in argv:
+        rest = argv[argv.index("--") + 1:]
+    else:
+        rest = argv[1:]
+    if not rest:
+        raise SystemExit("blender_scene.py: no job file; usage: blender_scene.py -- JOB.json")
+    return Path(rest[0])
+
+
+def node_tree(owner):
+    """The shader node tree of a material or world (``use_nodes`` only where still needed)."""
+    if owner.node_tree is None:
+        owner.use_nodes = True
+    return owner.node_tree
+
+
+def setup_scene(job: dict):
+    """Empty the file and set the render, Cycles and colour-management settings."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.name = "lamella"
+    render = scene.render
+    render.engine = "CYCLES"
+    width, height = job["size"]
+    render.resolution_x, render.resolution_y = int(width), int(height)
+    render.resolution_percentage = 100
+    render.film_transparent = False
+    render.use_persistent_data = True
+    threads = int(job.get("threads", 0))
+    render.threads_mode = "FIXED" if threads > 0 else "AUTO"
+    if threads > 0:
+        render.threads = threads
+    settings = render.image_settings
+    settings.file_format = "PNG"
+    settings.color_mode = "RGB"
+    settings.color_depth = "8"
+    cycles = scene.cycles
+    cycles.device = "CPU"
+    cycles.samples = int(job["samples"])
+    cycles.preview_samples = min(int(job["samples"]), 64)
+    cycles.use_denoising = bool(job.get("denoise", False))
+    cycles.use_preview_denoising = bool(job.get("denoise", False))
+    cycles.seed = 0
+    scene.display_settings.display_device = "sRGB"
+    view = scene.view_settings
+    view.view_transform = "Standard"
+    view.look = "None"
+    view.gamma = 1.0
+    view.exposure = float(np.log2(float(job.get("exposure", 1.0))))
+    scene.unit_settings.system = "METRIC"
+    scene.unit_settings.scale_length = 1.0
+    return scene
+
+
+def make_material(thin_film_ior: float):
+    """The soap-film material: a thin film on an IOR 1.0, fully transmissive base."""
+    material = bpy.data.materials.new("soap film")
+    tree = node_tree(material)
+    nodes, links = tree.nodes, tree.links
+    nodes.clear()
+    bsdf = nodes.new("ShaderNodeBsdfPrincipled")
+    bsdf.location = (0, 0)
+    bsdf.inputs["Base Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    bsdf.inputs["Metallic"].default_value = 0.0
+    bsdf.inputs["Roughness"].default_value = 0.0
+    bsdf.inputs["IOR"].default_value = 1.0
+    bsdf.inputs["Transmission Weight"].default_value = 1.0
+    bsdf.inputs["Thin Film IOR"].default_value = float(thin_film_ior)
+    attribute = nodes.new("ShaderNodeAttribute")
+    attribute.location = (-300, -200)
+    attribute.attribute_type = "GEOMETRY"
+    attribute.attribute_name = "thickness_nm"
+    links.new(attribute.outputs["Fac"], bsdf.inputs["Thin Film Thickness"])
+    output = nodes.new("ShaderNodeOutputMaterial")
+    output.location = (300, 0)
+    links.new(bsdf.outputs["BSDF"], output.inputs["Surface"])
+    return material
+
+
+def make_world(environment: dict):
+    """The world; returns the node whose vector input is the studio light's direction c (or
+    None for a uniform world)."""
+    world = bpy.data.worlds.new("lamella light")
+    bpy.context.scene.world = world
+    tree = node_tree(world)
+    nodes, links = tree.nodes, tree.links
+    nodes.clear()
+    background = nodes.new("ShaderNodeBackground")
+    background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    background.inputs["Strength"].default_value = 1.0
+    output = nodes.new("ShaderNodeOutputWorld")
+    output.location = (300, 0)
+    links.new(background.outputs["Background"], output.inputs["Surface"])
+    kind = environment.get("kind", "studio")
+    if kind == "uniform":
+        return None
+    if kind != "studio":
+        raise ValueError(f"environment kind {kind!r}: allowed: 'studio', 'uniform'")
+    coords = nodes.new("ShaderNodeTexCoord")  # "Object" of the background: the ray direction
+    coords.location = (-700, 0)
+    dot = nodes.new("ShaderNodeVectorMath")
+    dot.operation = "DOT_PRODUCT"
+    dot.location = (-500, 0)
+    links.new(coords.outputs["Object"], dot.inputs[0])
+    ramp = nodes.new("ShaderNodeMapRange")
+    ramp.location = (-250, 0)
+    ramp.clamp = True
+    ramp.inputs["From Min"].default_value = STUDIO_DARK
+    ramp.inputs["From Max"].default_value = STUDIO_LIT
+    ramp.inputs["To Min"].default_value = float(environment.get("backdrop", 0.01))
+    ramp.inputs["To Max"].default_value = 1.0
+    links.new(dot.outputs["Value"], ramp.inputs["Value"])
+    links.new(ramp.outputs["Result"], background.inputs["Strength"])
+    return dot
+
+
+def make_camera(scene):
+    """The camera object (placed per frame by ``place_camera``)."""
+    data = bpy.data.cameras.new("camera")
+    data.sensor_fit = "VERTICAL"
+    data.sensor_height = 24.0  # mm; the lens follows from the field of view
+    camera = bpy.data.objects.new("camera", data)
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    return camera
+
+
+def place_camera(camera, view: dict) -> np.ndarray:
+    """Set the camera from a job entry; returns c, the unit vector from the view axis's far end
+    towards the camera (the camera's local +Z, in world coordinates)."""
+    matrix = np.asarray(view["matrix"], dtype=float).reshape(4, 4)
+    camera.matrix_world = [list(row) for row in matrix]
+    data = camera.data
+    half = np.radians(float(view["fov_deg"])) / 2.0
+    data.lens = 0.5 * data.sensor_height / np.tan(half)
+    near, far = view["clip"]
+    data.clip_start, data.clip_end = float(near), float(far)
+    toward = matrix[:3, 2]
+    return toward / np.linalg.norm(toward)
+
+
+def make_mesh(scene, material, path: Path):
+    """The film object of one frame from its ``.npz`` (see the module docstring)."""
+    with np.load(path) as data:
+        points = np.asarray(data["points"], dtype=np.float32).reshape(-1, 3)
+        triangles = np.asarray(data["triangles"], dtype=np.int32).reshape(-1, 3)
+        thickness = np.asarray(data["thickness_nm"], dtype=np.float32).reshape(-1)
+        normals = data["normals"] if "normals" in data.files else None
+    mesh = bpy.data.meshes.new("film")
+    mesh.vertices.add(len(points))
+    mesh.vertices.foreach_set("co", points.ravel())
+    mesh.loops.add(3 * len(triangles))
+    mesh.loops.foreach_set("vertex_index", triangles.ravel())
+    mesh.polygons.add(len(triangles))
+    mesh.polygons.foreach_set("loop_start", np.arange(0, 3 * len(triangles), 3, dtype=np.int32))
+    mesh.update()
+    if mesh.validate(verbose=False):
+        print(f"blender_scene.py: {path.name}: invalid faces were removed", file=sys.stderr)
+    attribute = mesh.attributes.new("thickness_nm", "FLOAT", "POINT")
+    if len(mesh.vertices) == len(thickness):
+        attribute.data.foreach_set("value", thickness)
+    mesh.shade_smooth()
+    if normals is not None and len(mesh.vertices) == len(normals):
+        unit = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+        unit /= np.maximum(np.linalg.norm(unit, axis=1, keepdims=True), 1e-30)
+        mesh.normals_split_custom_set_from_vertices([tuple(n) for n in unit])
+    mesh.materials.append(material)
+    film = bpy.data.objects.new("film", mesh)
+    scene.collection.objects.link(film)
+    return film
+
+
+def remove(film) -> None:
+    """Delete a frame's film object and its mesh."""
+    mesh = film.data
+    bpy.data.objects.remove(film, do_unlink=True)
+    bpy.data.meshes.remove(mesh, do_unlink=True)
+
+
+def main(argv: list[str]) -> None:
+    """Run the job: render every frame to its PNG, then save the .blend."""
+    job = json.loads(job_path(argv).read_text(encoding="utf-8"))
+    scene = setup_scene(job)
+    material = make_material(float(job.get("thin_film_ior", 1.33)))
+    light = make_world(job.get("environment", {}))
+    camera = make_camera(scene)
+    film = None
+    for entry in job["frames"]:
+        if film is not None:
+            remove(film)
+        film = make_mesh(scene, material, Path(entry["mesh"]))
+        toward = place_camera(camera, entry["camera"])
+        if light is not None:
+            light.inputs[1].default_value = [float(v) for v in toward]
+        scene.render.filepath = str(entry["output"])
+        bpy.ops.render.render(write_still=True)
+        if not Path(entry["output"]).is_file():
+            raise RuntimeError(f"Cycles wrote no image {entry['output']}")
+        print(f"blender_scene.py: wrote {entry['output']}", flush=True)
+    if job.get("blend"):
+        bpy.ops.wm.save_as_mainfile(filepath=str(job["blend"]), check_existing=False,
+                                    compress=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv)
