@@ -123,6 +123,18 @@ def _render(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _view(args: argparse.Namespace) -> int:
+    from lamella.render.viewer import screenshot_run, view_run
+
+    if args.screenshot:
+        path = screenshot_run(args.run_dir, args.frame, args.screenshot, color_by=args.color_by,
+                              size=_size(args.size))
+        print(f"lamella: screenshot {path}")
+    else:
+        view_run(args.run_dir, color_by=args.color_by)
+    return EXIT_OK
+
+
 def _accuracy(_: argparse.Namespace) -> int:
     from lamella.accuracy import report
 
@@ -182,6 +194,13 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--video", help="also write this .mp4 or .gif")
     render.add_argument("--out", help="image folder (default: RUN_DIR/render)")
     render.set_defaults(handler=_render)
+    view = commands.add_parser("view", help="an interactive viewer of a run folder (Polyscope)")
+    view.add_argument("run_dir")
+    view.add_argument("--color-by", help="an attribute of the frames (default: interference)")
+    view.add_argument("--screenshot", help="write a PNG of --frame headlessly instead")
+    view.add_argument("--frame", type=int, default=0, help="frame of the screenshot")
+    view.add_argument("--size", default="800x600", help="screenshot WIDTHxHEIGHT")
+    view.set_defaults(handler=_view)
     commands.add_parser(
         "accuracy", help="measure every surface operator on a sphere and a plane"
     ).set_defaults(handler=_accuracy)

@@ -42,3 +42,19 @@ def test_demo_rings_a_bubble(capsys, tmp_path):
     assert abs(measured / theory - 1) < 0.1  # a coarse, short run: the right tone
     assert (tmp_path / "demo" / "film.pvd").is_file() and "film.usdc" in out
     assert (tmp_path / "demo" / "oscillating_bubble.mp4").stat().st_size > 0
+
+
+def test_view_screenshot_from_the_command_line(tmp_path, capsys):
+    from PIL import Image
+
+    from lamella.runner import run
+    from lamella.scene import load_scene
+
+    run(load_scene("oscillating_bubble", {"output.frame_time": 5e-4,
+                                          "geometry.spacing": 1.25e-3}), tmp_path / "run", 1)
+    shot = tmp_path / "shot.png"
+    assert main(["view", str(tmp_path / "run"), "--screenshot", str(shot), "--frame", "1",
+                 "--size", "320x240"]) == 0
+    assert Image.open(shot).size == (320, 240)
+    assert main(["view", str(tmp_path / "run"), "--screenshot", str(shot), "--frame", "7"]) == 2
+    assert "frame" in capsys.readouterr().err

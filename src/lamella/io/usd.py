@@ -8,6 +8,14 @@ and one vertex-interpolated primvar per extra array; the particle count may chan
 to frame. A primvar missing from a frame is blocked at that time, so that no stale array of
 the wrong length is held over. USD stores 32-bit floats, so values round to float32.
 
+Optionally (``add_mesh``) the stage also holds a triangle mesh of the film, a ``UsdGeom.Mesh``
+at ``/film/surface`` with time samples of ``points``, ``faceVertexCounts``,
+``faceVertexIndices``, ``extent``, optional vertex ``normals`` and vertex primvars; its vertices
+need not be the particles of the same frame (usually they are). It is double-sided, right-handed
+(counter-clockwise triangles face their normal) and not subdivided. A mesh created after
+particle frames were written is blocked at those earlier frames; a frame without a mesh shows
+the mesh of the nearest earlier frame that has one (USD holds samples).
+
 The stage lives in memory; ``save`` rewrites the whole file atomically (a reader never sees a
 half-written file, and a crash leaves the last saved version).
 """
@@ -24,13 +32,17 @@ from pxr import Sdf, Tf, Usd, UsdGeom, Vt
 
 from lamella.io.atomic import atomic_path
 
-__all__ = ["PARTICLES_PATH", "UsdPointsWriter", "read_usd_frames"]
+__all__ = ["PARTICLES_PATH", "SURFACE_PATH", "UsdPointsWriter", "read_usd_frames"]
 
 PARTICLES_PATH = "/film/particles"
 """The prim path of the particles in every file lamella writes."""
 
+SURFACE_PATH = "/film/surface"
+"""The prim path of the film's triangle mesh (``UsdPointsWriter.add_mesh``)."""
+
 _SUFFIXES = (".usdc", ".usd", ".usda")
 _RESERVED = ("points", "normals", "velocities", "widths")
+_MESH_RESERVED = ("points", "normals", "faceVertexCounts", "faceVertexIndices")
 
 # (numpy kind, components) -> (USD value type, Vt array class)
 _FLOAT_TYPES = {
@@ -92,6 +104,25 @@ def _vectors(name: str, value: object, count: int | None) -> np.ndarray:
     return np.ascontiguousarray(single)
 
 
+def _triangles(value: object, count: int) -> np.ndarray:
+    """(T, 3) int32 vertex indices below ``count``, else ValueError naming ``triangles``."""
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"triangles: cannot be read as an integer array ({exc})") from None
+    if array.size == 0:
+        array = np.zeros((0, 3), dtype=np.int64) if array.ndim != 2 else array
+    if array.ndim != 2 or array.shape[1] != 3:
+        raise ValueError(f"triangles: expected shape (T, 3), got {array.shape}")
+    if array.size and array.dtype.kind not in "iu":
+        raise ValueError(f"triangles: dtype {array.dtype}; allowed: integer vertex indices")
+    array = array.astype(np.int64)
+    if array.size and (array.min() < 0 or array.max() >= count):
+        bad = int(array.min()) if array.min() < 0 else int(array.max())
+        raise ValueError(f"triangles: vertex index {bad} out of range for {count} positions")
+    return np.ascontiguousarray(array, dtype=np.int32)
+
+
 class UsdPointsWriter:
     """Collects particle frames in a USD stage and saves them to one ``.usdc`` file.
 
@@ -105,6 +136,10 @@ class UsdPointsWriter:
     Raises:
         ValueError: bad frame rate or extension; with ``resume``, the file is missing,
             unreadable, has no particles prim or another frame rate.
+
+    Attributes:
+        mesh: the ``UsdGeom.Mesh`` at ``SURFACE_PATH`` once ``add_mesh`` made it (or the file
+            resumed had one), else None.
     """
 
     def __init__(
@@ -140,6 +175,10 @@ class UsdPointsWriter:
             self.points.SetWidthsInterpolation(UsdGeom.Tokens.vertex)
             self.points.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
         self._primvars = UsdGeom.PrimvarsAPI(self.points)
+        surface = self.stage.GetPrimAtPath(SURFACE_PATH)
+        self.mesh: UsdGeom.Mesh | None = (
+            UsdGeom.Mesh(surface) if surface and surface.IsA(UsdGeom.Mesh) else None
+        )
 
     def add_frame(
         self,
@@ -214,6 +253,9 @@ class UsdPointsWriter:
             if primvar.GetPrimvarName() not in given and primvar.GetAttr().GetNumTimeSamples():
                 primvar.GetAttr().Set(Sdf.ValueBlock(), time)
 
+        self._extend_range(frame)
+
+    def _extend_range(self, frame: int) -> None:
         start, end = float(frame), float(frame)
         if self.stage.HasAuthoredTimeCodeRange():
             start = min(start, self.stage.GetStartTimeCode())
@@ -221,9 +263,101 @@ class UsdPointsWriter:
         self.stage.SetStartTimeCode(start)
         self.stage.SetEndTimeCode(end)
 
+    def add_mesh(
+        self,
+        frame: int,
+        positions: np.ndarray,
+        triangles: np.ndarray,
+        primvars: dict[str, np.ndarray] | None = None,
+        normals: np.ndarray | None = None,
+    ) -> None:
+        """Author the film's triangle mesh at time code ``frame`` (``UsdGeom.Mesh`` at
+        ``SURFACE_PATH``, created on first use).
+
+        Args:
+            frame: the frame number (an int); an existing mesh frame is overwritten.
+            positions: (V, 3) vertex positions in m.
+            triangles: (T, 3) vertex indices into ``positions``, counter-clockwise seen from
+                the front (the normals' side).
+            primvars: per-vertex arrays by name, each (V,) or (V, k) with k <= 4, typed as in
+                ``add_frame``; names must be USD identifiers and not one of points, normals,
+                faceVertexCounts, faceVertexIndices.
+            normals: optional (V, 3) vertex normals (for smooth shading).
+
+        Raises:
+            ValueError: a shape, value, type, index or name is wrong (the message names it).
+        """
+        if not isinstance(frame, numbers.Integral) or isinstance(frame, bool):
+            raise ValueError(f"frame: must be an int, got {frame!r}")
+        time = Usd.TimeCode(float(frame))
+        points = _vectors("positions", positions, None)
+        n = len(points)
+        faces = _triangles(triangles, n)
+        normal = None if normals is None else _vectors("normals", normals, n)
+        values = [self._primvar_value(name, array, n, _MESH_RESERVED, "Mesh")
+                  for name, array in (primvars or {}).items()]
+        mesh = self.mesh
+        if mesh is not None:
+            api = UsdGeom.PrimvarsAPI(mesh)
+            for name, type_name, _ in values:
+                primvar = api.GetPrimvar(name)
+                if primvar and primvar.GetTypeName() != type_name:
+                    raise ValueError(
+                        f"primvars[{name!r}]: the file holds it as {primvar.GetTypeName()}, "
+                        f"this frame gives {type_name}"
+                    )
+            earlier = [t for t in mesh.GetPointsAttr().GetTimeSamples() if t != time.GetValue()]
+        else:
+            mesh = UsdGeom.Mesh.Define(self.stage, SURFACE_PATH)
+            mesh.CreateSubdivisionSchemeAttr().Set(UsdGeom.Tokens.none)
+            mesh.CreateDoubleSidedAttr().Set(True)
+            mesh.CreateOrientationAttr().Set(UsdGeom.Tokens.rightHanded)
+            mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+            earlier = [t for t in self.points.GetPointsAttr().GetTimeSamples()
+                       if t != time.GetValue()]
+            for t in earlier:  # USD would hold the first mesh back to the earlier frames
+                for attribute in (mesh.CreatePointsAttr(), mesh.CreateFaceVertexCountsAttr(),
+                                  mesh.CreateFaceVertexIndicesAttr(), mesh.CreateExtentAttr()):
+                    attribute.Set(Sdf.ValueBlock(), t)
+            self.mesh = mesh
+            api = UsdGeom.PrimvarsAPI(mesh)
+
+        point_array = Vt.Vec3fArray.FromNumpy(points)
+        mesh.CreatePointsAttr().Set(point_array, time)
+        mesh.CreateFaceVertexCountsAttr().Set(
+            Vt.IntArray.FromNumpy(np.full(len(faces), 3, dtype=np.int32)), time)
+        mesh.CreateFaceVertexIndicesAttr().Set(Vt.IntArray.FromNumpy(faces.ravel()), time)
+        mesh.CreateExtentAttr().Set(UsdGeom.PointBased.ComputeExtent(point_array), time)
+        if normal is not None:
+            mesh.CreateNormalsAttr().Set(Vt.Vec3fArray.FromNumpy(normal), time)
+        elif mesh.GetNormalsAttr().GetNumTimeSamples():
+            mesh.GetNormalsAttr().Set(Sdf.ValueBlock(), time)
+
+        given = set()
+        for name, type_name, value in values:
+            primvar = api.GetPrimvar(name)
+            if not primvar:
+                primvar = api.CreatePrimvar(name, type_name, UsdGeom.Tokens.vertex)
+                for t in earlier:
+                    primvar.GetAttr().Set(Sdf.ValueBlock(), t)
+            primvar.Set(value, time)
+            given.add(name)
+        for primvar in api.GetPrimvars():
+            if primvar.GetPrimvarName() not in given and primvar.GetAttr().GetNumTimeSamples():
+                primvar.GetAttr().Set(Sdf.ValueBlock(), time)
+        self._extend_range(frame)
+
+    def mesh_frames(self) -> list[int]:
+        """The frame numbers at which a mesh is authored (not blocked), sorted."""
+        if self.mesh is None:
+            return []
+        attribute = self.mesh.GetPointsAttr()
+        return [int(t) for t in attribute.GetTimeSamples() if attribute.Get(t) is not None]
+
     @staticmethod
     def _primvar_value(
-        name: str, value: object, n: int
+        name: str, value: object, n: int, reserved: tuple[str, ...] = _RESERVED,
+        prim: str = "Points",
     ) -> tuple[str, Sdf.ValueTypeName, object]:
         where = f"primvars[{name!r}]"
         if not isinstance(name, str) or not Tf.IsValidIdentifier(name):
@@ -231,8 +365,8 @@ class UsdPointsWriter:
                 f"{where}: the name must be a USD identifier (letters, digits, _; not starting "
                 "with a digit)"
             )
-        if name in _RESERVED:
-            raise ValueError(f"{where}: the name is reserved for the Points attribute {name}")
+        if name in reserved:
+            raise ValueError(f"{where}: the name is reserved for the {prim} attribute {name}")
         array = np.asarray(value)
         if array.ndim not in (1, 2) or len(array) != n:
             raise ValueError(f"{where}: expected shape ({n},) or ({n}, k), got {array.shape}")

@@ -36,7 +36,7 @@ __all__ = ["BACKDROP", "find_blender", "render_cycles", "render_meshes"]
 
 ENV_VAR = "LAMELLA_BLENDER_PYTHON"
 SCENE_SCRIPT = Path(__file__).with_name("blender_scene.py")
-BACKDROP = 0.01  # studio backdrop radiance relative to the white light (dimensionless)
+BACKDROP = 0.002  # studio backdrop radiance relative to the white light: 0.02 after exposure 10
 SUPPORT_FACTOR = 3.0  # film_mesh support radius per sqrt(median particle area)
 STDERR_TAIL = 3000  # characters of Blender's stderr quoted in a RenderError
 INSTALL_HINT = ("install Blender's Python module with `make blender-env` (bpy==5.0.1 in "
@@ -169,7 +169,7 @@ def render_meshes(meshes: Sequence[tuple[np.ndarray, np.ndarray]],
                   normals: Sequence[np.ndarray | None] | None = None,
                   blend: str | os.PathLike[str] | None = None, environment: str = "studio",
                   backdrop: float = BACKDROP, exposure: float = DEFAULT_EXPOSURE,
-                  denoise: bool = False, timeout: float | None = None) -> Path:
+                  denoise: bool = True, timeout: float | None = None) -> Path:
     """Render given meshes together as one image (one Blender process); returns ``out_png``.
 
     Args:
@@ -185,7 +185,8 @@ def render_meshes(meshes: Sequence[tuple[np.ndarray, np.ndarray]],
             relative to the light, the default) or "uniform" (white everywhere: a
             non-absorbing film then shows no colour, R + T = 1); see ``blender_scene.py``.
         exposure: factor on the light (dimensionless), as ``film_color``'s exposure.
-        denoise: Cycles' denoiser (off by default).
+        denoise: Cycles' OpenImageDenoise (on by default; without it a film needs ~256
+            samples, see ``blender_scene.py``).
         timeout: seconds before the Blender process is killed (None: no limit).
 
     Raises:
@@ -233,7 +234,7 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
                   out_dir: str | os.PathLike[str] | None = None,
                   camera: Camera | str | None = None, *, environment: str = "studio",
                   backdrop: float = BACKDROP, exposure: float = DEFAULT_EXPOSURE,
-                  denoise: bool = False, timeout: float | None = None) -> list[Path]:
+                  denoise: bool = True, timeout: float | None = None) -> list[Path]:
     """Render frames of a run folder with Blender Cycles; returns the PNG paths.
 
     Args:

@@ -8,9 +8,9 @@ Usage (``lamella.render.blender`` writes the job and starts this)::
 Only bpy, numpy, json, sys and pathlib are used: lamella is not importable here. The job JSON
 (all lengths in m, thicknesses in nm)::
 
-    {"size": [W, H] (pixels), "samples": S, "denoise": false, "exposure": 10.0,
+    {"size": [W, H] (pixels), "samples": S, "denoise": true, "exposure": 10.0,
      "thin_film_ior": 1.33, "threads": 0 (0: all cores),
-     "environment": {"kind": "studio" | "uniform", "backdrop": 0.01},
+     "environment": {"kind": "studio" | "uniform", "backdrop": 0.002},
      "frames": [{"mesh": "frame.npz", "output": "frame.png",
                  "camera": {"matrix": 4x4 camera-to-world (Blender camera: looks along local -Z,
                             local +Y up), "fov_deg": vertical field of view (deg),
@@ -31,21 +31,29 @@ The scene (rebuilt per frame: one mesh object named "film"):
   T of the identical light behind it: plain white, no colours (``kind: "uniform"``, strength 1,
   kept for checks). The default ``kind: "studio"`` is the soap-film photographer's set-up: a
   dark backdrop (radiance ``backdrop``, relative to the white light) in the directions the
-  camera looks into, within about 70 degrees of its view axis (fully dark within 45 degrees,
-  i.e. direction . c <= -0.7 with c the unit vector from the camera's target towards the
-  camera; a linear ramp to full white at direction . c = -0.3), and white radiance 1 (linear
-  Rec.709 (1, 1, 1), the D65 white) everywhere else, which includes the whole hemisphere behind
-  the camera: the film's colours are the white light it reflects, seen against the dark
-  backdrop it transmits. The light turns with the camera (a camera-mounted softbox).
+  camera looks into, and white radiance 1 (linear Rec.709 (1, 1, 1), the D65 white) elsewhere,
+  which includes the whole hemisphere behind the camera. With d the direction of a background
+  ray and c the unit vector from the camera's target towards the camera, the radiance is the
+  backdrop for d . c <= -0.85 (within 32 degrees of the view axis: the background of a camera
+  of up to ~50 degrees vertical field of view at 16:9), white for d . c >= -0.5 (beyond 60
+  degrees) and linear in d . c between. A film's colours are then the white light it reflects,
+  seen against the dark backdrop it transmits. A flat film seen at an angle a from its normal
+  reflects the direction 2a away from c: fully lit up to a = 60 degrees, dark beyond 74 (the
+  dark rim of a bubble). The light turns with the camera (a camera-mounted softbox).
 * Colour management: view transform "Standard" (the plain sRGB curve, no tone mapping), look
   None, display sRGB, gamma 1, exposure log2(``exposure``) stops: ``exposure`` is the factor
   lamella's ``film_color`` applies to the reflected XYZ (DEFAULT_EXPOSURE = 10: a film reflects
   at most ~8 % at normal incidence), so a face-on film against the studio light gives the
-  colours of ``film_color(h, 0)``.
-* Cycles on the CPU, ``samples`` samples per pixel, fixed seed, denoising off by default
-  (``denoise``): the denoiser would smear the thin bands of colour of a thickness gradient and
-  is not needed for these noise-free mirror paths (a smooth film reflects the environment
-  directly: the noise is in the anti-aliased edges only). Film not transparent, 8-bit RGB PNG.
+  colours of ``film_color(h, 0)``. No dither on the 8-bit output.
+* Cycles on the CPU, ``samples`` samples per pixel, fixed seed, adaptive sampling off, film not
+  transparent, 8-bit RGB PNG. Denoising (OpenImageDenoise) is ON by default (``denoise``): a
+  path meeting the film is reflected with probability ~R (at most ~8 %) and otherwise goes
+  through to the dark backdrop, so without a denoiser a pixel is a few bright samples among
+  dark ones, and the bright ones are clipped at white by the 8-bit output, which darkens the
+  film (measured on face-on films with 16 samples: up to 45 % of the pixels black, patch means
+  25-55 % too dark in linear light; 256 samples are needed for means within ~3 %). The denoiser
+  works on the unclipped linear image: 32 samples then give colours within a few percent, at the
+  price of softening fine detail (sharp thickness bands a few pixels wide).
 
 The .blend (``blend``) holds the last frame's mesh, the material, world, camera and render
 settings, for an artist to open in Blender.
@@ -60,8 +68,8 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-STUDIO_DARK = -0.7  # direction . c at and below which the studio world is the backdrop
-STUDIO_LIT = -0.3  # direction . c at and above which it is white (a linear ramp between)
+STUDIO_DARK = -0.85  # direction . c at and below which the studio world is the backdrop
+STUDIO_LIT = -0.5  # direction . c at and above which it is white (a linear ramp between)
 
 
 def job_path(argv: list[str]) -> Path:
@@ -93,6 +101,7 @@ def setup_scene(job: dict):
     render.resolution_x, render.resolution_y = int(width), int(height)
     render.resolution_percentage = 100
     render.film_transparent = False
+    render.dither_intensity = 0.0  # no noise added on the 8-bit output: exact colours
     render.use_persistent_data = True
     threads = int(job.get("threads", 0))
     render.threads_mode = "FIXED" if threads > 0 else "AUTO"
@@ -106,9 +115,12 @@ def setup_scene(job: dict):
     cycles.device = "CPU"
     cycles.samples = int(job["samples"])
     cycles.preview_samples = min(int(job["samples"]), 64)
-    cycles.use_denoising = bool(job.get("denoise", False))
-    cycles.use_preview_denoising = bool(job.get("denoise", False))
+    cycles.use_denoising = bool(job.get("denoise", True))
+    cycles.use_preview_denoising = bool(job.get("denoise", True))
+    if cycles.use_denoising:
+        cycles.denoiser = "OPENIMAGEDENOISE"
     cycles.seed = 0
+    cycles.use_adaptive_sampling = False  # see the module docstring: it would bias films dark
     scene.display_settings.display_device = "sRGB"
     view = scene.view_settings
     view.view_transform = "Standard"
@@ -175,7 +187,7 @@ def make_world(environment: dict):
     ramp.clamp = True
     ramp.inputs["From Min"].default_value = STUDIO_DARK
     ramp.inputs["From Max"].default_value = STUDIO_LIT
-    ramp.inputs["To Min"].default_value = float(environment.get("backdrop", 0.01))
+    ramp.inputs["To Min"].default_value = float(environment.get("backdrop", 0.002))
     ramp.inputs["To Max"].default_value = 1.0
     links.new(dot.outputs["Value"], ramp.inputs["Value"])
     links.new(ramp.outputs["Result"], background.inputs["Strength"])
@@ -197,7 +209,7 @@ def place_camera(camera, view: dict) -> np.ndarray:
     """Set the camera from a job entry; returns c, the unit vector from the view axis's far end
     towards the camera (the camera's local +Z, in world coordinates)."""
     matrix = np.asarray(view["matrix"], dtype=float).reshape(4, 4)
-    camera.matrix_world = [list(row) for row in matrix]
+    camera.matrix_world = [list(column) for column in matrix.T]  # RNA order: column-major
     data = camera.data
     half = np.radians(float(view["fov_deg"])) / 2.0
     data.lens = 0.5 * data.sensor_height / np.tan(half)

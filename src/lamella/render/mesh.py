@@ -7,8 +7,9 @@ hemispheres, catenoids with rims) and closed films (spheres, ellipsoids) alike:
    are within ``max_normal_angle`` of its own) onto its tangent plane and computes its 2-D
    Voronoi cell there by clipping a square of half-width 2 r_c with the bisectors of the
    neighbours. Consecutive cell edges give the Delaunay triangles around the particle (its
-   "umbrella"). Where further neighbours lie on a cell vertex's circle (within a relative
-   ``cocircular_tolerance`` of its squared radius), the triangulation there is ambiguous and
+   "umbrella"). Where further neighbours lie on a cell vertex's circle (squared distance from
+   its centre within rho^2 + tol min(rho^2, r_c^2 / 4), rho the circle's radius and tol the
+   ``cocircular_tolerance``), the triangulation there is ambiguous and
    the particle proposes every triangle of the cocircular set that contains it: on regular
    lattices the particles then agree whichever diagonal each of them would have picked.
 2. Votes. A triangle proposed by k of its three vertices has k votes. Triangles with an edge
@@ -22,7 +23,13 @@ hemispheres, catenoids with rims) and closed films (spheres, ellipsoids) alike:
    two triangles, traversed in opposite directions) and drops the worse of two overlapping
    triangles that share an edge on the same side. Single-vote candidates then fill holes: one is
    accepted when its directed edges are free and at least two of its edges border accepted
-   triangles (repeated until nothing changes).
+   triangles (repeated until nothing changes). Last, boundary loops of 3 or 4 edges are closed
+   (4: along the shorter diagonal) where that keeps the mesh edge-manifold.
+
+The particles must sample the film densely enough for the support radius: a gap wider than
+r_c (or a triangle that would need an edge longer than r_c) stays a hole. Quasi-uniform
+particles (the samplers', a running simulation's) mesh with r_c = 3 spacings; uniformly random
+points need about 5.
 
 The result is deterministic (no randomness; ties broken by vertex indices) and consistently
 oriented. All lengths are in m.
@@ -44,6 +51,7 @@ from scipy.sparse.csgraph import connected_components
 
 from lamella._validate import as_array, positive, require_finite
 from lamella.io.atomic import atomic_write_bytes
+from lamella.io.vtk import write_vtp
 from lamella.neighbors import build_grid, self_neighbors
 
 if TYPE_CHECKING:
@@ -78,8 +86,8 @@ _TINY = 1e-12  # neighbours closer than this fraction of r_c (projected) are ski
 @njit(cache=True, parallel=True)
 def _umbrellas(offsets, indices, positions, normals, radius, cos_max, tol, cap, pairs, counts):
     """For each particle i, the Delaunay triangles (i, a, b) of its projected neighbourhood,
-    as neighbour pairs (a, b) with a < b in ``pairs[i, :counts[i]]``; ``counts[i] = cap + 1``
-    when more than ``cap`` triangles were found (the caller retries with a larger cap)."""
+    as neighbour pairs (a, b) with a < b in ``pairs[i, :counts[i]]``; when ``counts[i]``
+    exceeds ``cap`` only the first ``cap`` are stored (the caller retries with a larger cap)."""
     n = positions.shape[0]
     half = 2.0 * radius
     slack_cap = 0.25 * radius * radius
@@ -172,7 +180,6 @@ def _umbrellas(offsets, indices, positions, normals, radius, cos_max, tol, cap, 
             count = out
 
         found = 0
-        overflow = False
         members = np.empty(k, dtype=np.int64)
         for c in range(count):
             la = pl[c - 1] if c > 0 else pl[count - 1]
@@ -210,10 +217,8 @@ def _umbrellas(offsets, indices, positions, normals, radius, cos_max, tol, cap, 
                     if found < cap:
                         pairs[i, found, 0] = a
                         pairs[i, found, 1] = b2
-                    else:
-                        overflow = True
                     found += 1
-        counts[i] = cap + 1 if overflow else found
+        counts[i] = found
 
 
 # ----------------------------------------------------------------------------------------------
@@ -377,7 +382,7 @@ def film_mesh(
                    cap, pairs, counts)
         if counts.max() <= cap:
             break
-        cap = int(counts.max()) + 8
+        cap = int(counts.max())
 
     owner = np.repeat(np.arange(n, dtype=np.int64), counts)
     valid = np.arange(cap)[None, :] < counts[:, None]
@@ -576,3 +581,173 @@ def mesh_topology(triangles: np.ndarray, n_vertices: int) -> dict[str, int]:
         "boundary_loops": loops,
         "euler_characteristic": v - int(edges.shape[0]) + int(tris.shape[0]),
     }
+
+
+# ----------------------------------------------------------------------------------------------
+# writers
+
+_PLY_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_\-.]*")
+_PLY_RESERVED = ("x", "y", "z", "nx", "ny", "nz")
+
+
+def _mesh_arrays(positions: object, triangles: object) -> tuple[np.ndarray, np.ndarray]:
+    points = as_array("positions", positions, ndim=2, width=3)
+    require_finite("positions", points)
+    return points, _as_triangles(triangles, points.shape[0])
+
+
+def write_mesh_vtp(
+    path: str | os.PathLike[str],
+    positions: np.ndarray,
+    triangles: np.ndarray,
+    point_data: Mapping[str, np.ndarray] | None = None,
+    field_data: Mapping[str, object] | None = None,
+) -> None:
+    """Write a triangle mesh as a VTK XML PolyData file (``.vtp``) for ParaView, atomically:
+    the triangles as ``<Polys>`` (no vertex cells) and per-vertex ``point_data``.
+
+    Args:
+        path: the file (replaced atomically if it exists).
+        positions: (N, 3) vertex positions, m (Float64).
+        triangles: (T, 3) vertex indices (``film_mesh``).
+        point_data: per-vertex arrays, (N,) or (N, k), e.g. thickness in m (as ``write_vtp``).
+        field_data: per-file values (as ``lamella.io.vtk.write_vtp``).
+
+    Raises:
+        ValueError: a shape, dtype, index or name is wrong (the message names the argument).
+        OSError: the file cannot be written.
+    """
+    points, tris = _mesh_arrays(positions, triangles)
+    write_vtp(path, points, point_data or {}, field_data, polys=tris, verts=False)
+
+
+def write_ply(
+    path: str | os.PathLike[str],
+    positions: np.ndarray,
+    triangles: np.ndarray,
+    scalars: Mapping[str, np.ndarray] | None = None,
+    *,
+    normals: np.ndarray | None = None,
+) -> None:
+    """Write a triangle mesh as a binary little-endian PLY file (Blender, MeshLab), atomically.
+
+    Each vertex has the float (float32) properties x, y, z (m), then nx, ny, nz when
+    ``normals`` are given, then one float property per scalar, in the order given; each face
+    is a ``list uchar int vertex_indices`` of 3 indices.
+
+    Args:
+        path: the file (replaced atomically if it exists).
+        positions: (N, 3) vertex positions, m.
+        triangles: (T, 3) vertex indices, counter-clockwise seen from the front.
+        scalars: per-vertex (N,) values by property name (letters, digits, _, -, .; not
+            starting with a digit; not x, y, z, nx, ny, nz), e.g. ``{"thickness": h}`` in m.
+        normals: optional (N, 3) vertex normals (normalised here).
+
+    Raises:
+        ValueError: a shape, value, index or name is wrong (the message names the argument).
+        OSError: the file cannot be written.
+    """
+    points, tris = _mesh_arrays(positions, triangles)
+    n = points.shape[0]
+    columns: list[tuple[str, np.ndarray]] = [(name, points[:, k]) for k, name in
+                                             enumerate("xyz")]
+    if normals is not None:
+        normal = as_array("normals", normals, ndim=2, width=3, count=n)
+        require_finite("normals", normal)
+        normal = _unit_rows(normal)
+        columns += [(name, normal[:, k]) for k, name in enumerate(("nx", "ny", "nz"))]
+    for name, values in (scalars or {}).items():
+        where = f"scalars[{name!r}]"
+        if not isinstance(name, str) or not _PLY_NAME.fullmatch(name):
+            raise ValueError(
+                f"{where}: the name must be letters, digits, _, - or . (not starting with a "
+                "digit)"
+            )
+        if name in _PLY_RESERVED:
+            raise ValueError(f"{where}: the name is reserved for the vertex position or normal")
+        array = as_array(where, values, ndim=1, count=n)
+        require_finite(where, array)
+        columns.append((name, array))
+    single = np.empty(n, dtype=[(name, "<f4") for name, _ in columns])
+    with np.errstate(over="ignore"):
+        for k, (name, values) in enumerate(columns):
+            single[name] = values
+            if not np.all(np.isfinite(single[name])):
+                where = "positions" if k < 3 else (
+                    "normals" if name in _PLY_RESERVED else f"scalars[{name!r}]")
+                raise ValueError(f"{where}: values that are not finite in float32")
+    if n > np.iinfo(np.int32).max:
+        raise ValueError(f"positions: {n} vertices; a PLY int index holds at most 2^31 - 1")
+    faces = np.empty(tris.shape[0], dtype=[("count", "u1"), ("index", "<i4", (3,))])
+    faces["count"] = 3
+    faces["index"] = tris
+    header = [
+        "ply",
+        "format binary_little_endian 1.0",
+        "comment written by lamella (positions in m)",
+        f"element vertex {n}",
+        *[f"property float {name}" for name, _ in columns],
+        f"element face {tris.shape[0]}",
+        "property list uchar int vertex_indices",
+        "end_header",
+        "",
+    ]
+    data = "\n".join(header).encode("ascii") + single.tobytes() + faces.tobytes()
+    atomic_write_bytes(path, data)
+
+
+def add_usd_mesh(
+    target: UsdPointsWriter | str | os.PathLike[str],
+    frame: int,
+    positions: np.ndarray,
+    triangles: np.ndarray,
+    primvars: Mapping[str, np.ndarray] | None = None,
+    *,
+    normals: np.ndarray | None = None,
+    frames_per_second: float | None = None,
+) -> None:
+    """Add a film mesh frame to a USD file (``UsdPointsWriter.add_mesh``: a time-sampled
+    ``UsdGeom.Mesh`` at ``/film/surface``).
+
+    Args:
+        target: an open ``UsdPointsWriter`` (the caller saves it), or the path of a ``.usdc``
+            file: an existing file is resumed, the frame added and the file saved; a new one is
+            created (then ``frames_per_second`` is required).
+        frame: the frame number (time code).
+        positions: (N, 3) vertex positions, m.
+        triangles: (T, 3) vertex indices (``film_mesh``).
+        primvars: per-vertex (N,) or (N, k) arrays by name (e.g. thickness in m).
+        normals: optional (N, 3) vertex normals.
+        frames_per_second: frame rate of a new file, 1/s (an existing file keeps its own).
+
+    Raises:
+        ValueError: bad input or file (the message names the argument or file).
+        OSError: the file cannot be written.
+    """
+    from lamella.io.usd import UsdPointsWriter
+
+    if isinstance(target, UsdPointsWriter):
+        target.add_mesh(frame, positions, triangles, dict(primvars or {}), normals)
+        return
+    try:
+        file = Path(target)
+    except TypeError:
+        raise ValueError(
+            f"target: {type(target).__name__}; allowed: a UsdPointsWriter or a path"
+        ) from None
+    if file.is_file():
+        from pxr import Sdf, Tf
+
+        try:
+            fps = float(Sdf.Layer.OpenAsAnonymous(str(file)).timeCodesPerSecond)
+        except (Tf.ErrorException, AttributeError):
+            fps = 1.0  # unreadable: UsdPointsWriter names the file in its error
+        writer = UsdPointsWriter(file, fps, resume=True)
+    else:
+        if frames_per_second is None:
+            raise ValueError(
+                f"frames_per_second: required to create the new file {file} (frames/s)"
+            )
+        writer = UsdPointsWriter(file, frames_per_second)
+    writer.add_mesh(frame, positions, triangles, dict(primvars or {}), normals)
+    writer.save()

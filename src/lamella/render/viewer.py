@@ -16,15 +16,15 @@ Frames are read lazily, when shown, and the most recent ones are kept in memory.
 holds one global scene per process: a process that took a headless screenshot cannot open a
 window afterwards (start a new process for that).
 
-Controls of the window (the "lamella" panel, beside Polyscope's own panels):
+Controls of the window (the "lamella" panel, bottom right, beside Polyscope's own panels):
 
 - frame slider, ``<`` / ``>`` buttons, Left / Right arrow keys: scrub and step frames
   (Home / End: first / last frame);
 - ``Play`` (Space key), ``fps``, ``Loop``: play the frames;
-- ``Colour by``: interference colour or an attribute of the frames;
+- ``colour by``: interference colour or an attribute of the frames;
 - ``Range over all frames``: one colour-map range for every frame (reads all the frames once)
   instead of each frame's own range;
-- ``Home view``: back to the scene's camera;
+- ``Home view``: back to the scene's camera (a little farther back than in screenshots);
 - the mouse (Polyscope's turntable navigation about +z): left drag turns, right drag pans, the
   wheel zooms; Polyscope's panels change the point radius, material, colour map and range,
   the background, take screenshots, etc.
@@ -53,9 +53,10 @@ from lamella.render.preview import AMBIENT, BACKGROUND, Camera
 __all__ = ["INTERFERENCE", "screenshot_run", "view_run"]
 
 INTERFERENCE = "interference colour"
-"""The name of the interference colouring in the viewer's ``Colour by`` choice."""
+"""The name of the interference colouring in the viewer's ``colour by`` choice."""
 
 RADIUS_SCALE = 0.6  # sphere radius per sqrt(particle area): neighbouring spheres overlap
+WINDOW_PULLBACK = 1.4  # the window's home camera, this much farther than the screenshots'
 CACHED_FRAMES = 16  # frames kept in memory by the viewer
 FILM = "film"  # the point cloud's name in Polyscope
 SYSTEM_PACKAGES = "libx11-6 libegl1 libegl-mesa0 libgl1-mesa-dri"
@@ -278,7 +279,7 @@ def _polyscope(headless: bool) -> ModuleType:
             ps.init(backend)
             return ps
         except RuntimeError as err:
-            errors.append(f"{backend}: {err}")
+            errors.append(f"{backend}: {str(err).removeprefix('[polyscope] ').rstrip('.')}")
     what = "an offscreen OpenGL 3.3 context (EGL)" if headless else "an OpenGL 3.3 window"
     raise RenderError(f"Polyscope cannot create {what}: {'; '.join(errors)}. It needs OpenGL "
                       f"drivers: on Debian / Ubuntu, apt-get install {SYSTEM_PACKAGES} "
@@ -300,29 +301,40 @@ def _look(ps: ModuleType, camera: Camera) -> None:
 def _draw(ps: ModuleType, frame: _Frame, color_by: str | None, *,
           eye: np.ndarray | None = None, look_dir: np.ndarray | None = None,
           value_range: tuple[float, float] | None = None, colorbar: bool = True,
-          radius: float | None = None) -> Any:
+          restyle: bool = True) -> Any:
     """Show ``frame`` as the point cloud FILM, coloured by the interference colour (``color_by``
-    None) or an attribute; returns the point cloud. The cloud is updated in place when the
-    particle count is unchanged, which keeps what the user set in Polyscope's panels."""
+    None) or an attribute; returns the point cloud.
+
+    The cloud is updated in place when the particle count is unchanged, which keeps what the
+    user set in Polyscope's panels (radius, ...). ``restyle`` False: the same frame and
+    colouring as last time, only seen from elsewhere; the colours alone are replaced and the
+    material is left as the user chose it.
+    """
+    fresh = restyle
     if ps.has_point_cloud(FILM) and ps.get_point_cloud(FILM).n_points() == len(frame.positions):
         cloud = ps.get_point_cloud(FILM)
-        cloud.update_point_positions(frame.positions)
-        cloud.remove_all_quantities()
+        if restyle:
+            cloud.update_point_positions(frame.positions)
+            cloud.remove_all_quantities()
     else:
         if ps.has_point_cloud(FILM):
             ps.remove_point_cloud(FILM)
         cloud = ps.register_point_cloud(FILM, frame.positions)
-        cloud.set_radius(_radius(frame) if radius is None else radius, relative=False)
+        cloud.set_radius(_radius(frame), relative=False)
+        fresh = True
     if color_by is None or color_by == INTERFERENCE:
-        cloud.set_material("flat")  # the colour is the light the film reflects: no shading
+        if fresh:
+            cloud.set_material("flat")  # the colour is the light the film reflects: no shading
         cloud.add_color_quantity(INTERFERENCE, _film_colors(frame, eye, look_dir),
                                  enabled=True)
     else:
-        cloud.set_material("clay")
+        if fresh:
+            cloud.set_material("clay")
         values, label, datatype = _scalar(frame, color_by)
-        options: dict[str, Any] = {"enabled": True, "onscreen_colorbar_enabled": colorbar}
-        if datatype != "categorical":
+        options: dict[str, Any] = {"enabled": True}
+        if datatype != "categorical":  # (a colour bar of categories shows a meaningless range)
             options["cmap"] = "viridis"
+            options["onscreen_colorbar_enabled"] = colorbar
         if value_range is not None:
             lo, hi = value_range
             options["vminmax"] = (lo, hi if hi > lo else lo + max(abs(lo), 1.0) * 1e-9)
@@ -370,6 +382,7 @@ def screenshot_run(run_dir: str | os.PathLike[str], frame: int, path: str | os.P
     ps.remove_all_structures()
     ps.set_build_default_gui_panels(False)  # the colour bar only, no panels
     ps.set_window_size(width, height)
+    ps.set_ui_scale(min(1.0, height / 600))  # the colour bar's size
     _setup_scene(ps)
     _draw(ps, shown, color_by, eye=np.asarray(camera.position, dtype=np.float64))
     _look(ps, camera)
@@ -404,7 +417,10 @@ class _Viewer:
         self.loop = True
         self.fps = 10
         self.global_range = False
-        self.home = run.home_camera()
+        home = run.home_camera()  # moved back: the panels cover the window's sides
+        eye, target = np.asarray(home.position), np.asarray(home.target)
+        self.home = Camera(tuple(target + WINDOW_PULLBACK * (eye - target)), home.target,
+                           home.up, home.fov_deg)
         self.message = ""
         self._drawn: tuple | None = None  # (frame, choice, global range) on screen
         self._view: tuple | None = None  # the camera the interference colours were made for
@@ -444,7 +460,8 @@ class _Viewer:
                 return
         value_range = (self.run.value_range(color_by)
                        if color_by is not None and self.global_range else None)
-        _draw(self.ps, frame, color_by, eye=eye, look_dir=look, value_range=value_range)
+        _draw(self.ps, frame, color_by, eye=eye, look_dir=look, value_range=value_range,
+              restyle=state != self._drawn)
         self._drawn, self._view = state, view
 
     def step(self, delta: int) -> None:
@@ -458,16 +475,33 @@ class _Viewer:
         self.frame = min(max(target, 0), count - 1)
 
     def callback(self) -> None:
-        """The panel: frame slider and buttons, playback, colouring, range, home view."""
+        """Run once per frame drawn: the "lamella" panel, the keys, playback, the scene."""
         psim = self.ps.imgui
+        width, height = self.ps.get_window_size()  # the panel's corner: bottom right, away
+        psim.SetNextWindowPos((width - 10, height - 10), psim.ImGuiCond_FirstUseEver,
+                              (1.0, 1.0))  # from the colour bar (top right)
+        psim.SetNextWindowSize((340, 0), psim.ImGuiCond_FirstUseEver)
+        if psim.Begin("lamella"):
+            self._panel(psim)
+        psim.End()
+        if not psim.GetIO().WantCaptureKeyboard:
+            self._keys(psim)
+        now = time.perf_counter()
+        if self.playing and now - self._last_step >= 1.0 / self.fps:
+            self.step(1)
+            self._last_step = now
+        elif not self.playing:
+            self._last_step = now
+        self.update()
+
+    def _panel(self, psim: Any) -> None:
+        """Frame slider and buttons, playback, colouring, range, home view, frame facts."""
         count = len(self.run)
-        time_s = self.run.entries[self.frame][0]
         psim.TextUnformatted(f"{self.run.folder.name}: {count} frames")
-        psim.PushItemWidth(200)
+        psim.PushItemWidth(220)
         changed, value = psim.SliderInt("frame", self.frame, 0, count - 1)
         if changed:
             self.frame = value
-        psim.PopItemWidth()
         if psim.Button("<"):
             self.step(-1)
         psim.SameLine()
@@ -477,9 +511,8 @@ class _Viewer:
         _, self.playing = psim.Checkbox("Play", self.playing)
         psim.SameLine()
         _, self.loop = psim.Checkbox("Loop", self.loop)
-        psim.PushItemWidth(120)
         _, self.fps = psim.SliderInt("fps", self.fps, 1, 60)
-        changed, choice = psim.Combo("Colour by", self.choice, self.choices)
+        changed, choice = psim.Combo("colour by", self.choice, self.choices)
         if changed:
             self.choice = choice
         psim.PopItemWidth()
@@ -488,32 +521,26 @@ class _Viewer:
         if psim.Button("Home view"):
             _look(self.ps, self.home)
         frame = self.run.frame(self.frame)
+        time_s = self.run.entries[self.frame][0]
         psim.TextUnformatted(f"t = {time_s:.6g} s, {len(frame.positions)} particles")
         if "thickness" in frame.data and len(frame.positions):
             h = frame.data["thickness"] * 1e9
             psim.TextUnformatted(f"thickness {h.min():.4g} to {h.max():.4g} nm")
         if self.message:
             psim.TextUnformatted(self.message)
+        psim.TextUnformatted("keys: Left / Right, Home / End, Space (play)")
 
-        io = psim.GetIO()
-        if not io.WantCaptureKeyboard:
-            if psim.IsKeyPressed(psim.ImGuiKey_LeftArrow):
-                self.step(-1)
-            if psim.IsKeyPressed(psim.ImGuiKey_RightArrow):
-                self.step(1)
-            if psim.IsKeyPressed(psim.ImGuiKey_Home, False):
-                self.frame = 0
-            if psim.IsKeyPressed(psim.ImGuiKey_End, False):
-                self.frame = count - 1
-            if psim.IsKeyPressed(psim.ImGuiKey_Space, False):
-                self.playing = not self.playing
-        now = time.perf_counter()
-        if self.playing and now - self._last_step >= 1.0 / self.fps:
+    def _keys(self, psim: Any) -> None:
+        if psim.IsKeyPressed(psim.ImGuiKey_LeftArrow):
+            self.step(-1)
+        if psim.IsKeyPressed(psim.ImGuiKey_RightArrow):
             self.step(1)
-            self._last_step = now
-        elif not self.playing:
-            self._last_step = now
-        self.update()
+        if psim.IsKeyPressed(psim.ImGuiKey_Home, False):
+            self.frame = 0
+        if psim.IsKeyPressed(psim.ImGuiKey_End, False):
+            self.frame = len(self.run) - 1
+        if psim.IsKeyPressed(psim.ImGuiKey_Space, False):
+            self.playing = not self.playing
 
 
 def view_run(run_dir: str | os.PathLike[str], color_by: str | None = None) -> None:
@@ -535,7 +562,8 @@ def view_run(run_dir: str | os.PathLike[str], color_by: str | None = None) -> No
     ps.remove_all_structures()
     ps.set_build_default_gui_panels(True)
     ps.set_window_size(1280, 800)
-    ps.set_open_imgui_window_for_user_callback(True)
+    ps.set_ui_scale(1.0)
+    ps.set_open_imgui_window_for_user_callback(False)  # the panel opens its own window
     _setup_scene(ps)
     viewer = _Viewer(ps, run, color_by)
     _look(ps, viewer.home)
