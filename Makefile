@@ -32,7 +32,8 @@ demo: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks
 
-test: $(STAMP) lint
+# The Cycles tests render with bpy from $(BLENDER_VENV): make test installs it (about 20 s).
+test: $(STAMP) $(BLENDER_STAMP) lint
 	$(PY) -m pytest
 
 bench: $(STAMP)
@@ -44,4 +45,4 @@ pictures: $(STAMP)
 	$(PY) -m lamella.render.gallery docs/images
 
 clean:
-	rm -rf $(VENV) build src/*.egg-info .pytest_cache
+	rm -rf $(VENV) $(BLENDER_VENV) build src/*.egg-info .pytest_cache

@@ -114,6 +114,17 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def _render(args: argparse.Namespace) -> int:
+    if args.engine == "cycles":
+        from lamella.render.blender import render_cycles
+        from lamella.render.frames import RenderError, _frames, _select
+
+        if args.color_by or args.video:
+            raise RenderError("--engine cycles: --color-by and --video are preview options")
+        frames = _select(_frames(Path(args.run_dir)), args.frames)
+        paths = render_cycles(args.run_dir, frames, size=_size(args.size), samples=args.samples,
+                              out_dir=args.out, camera=args.camera)
+        print(f"lamella: {len(paths)} Cycles images and scene.blend in {paths[0].parent}")
+        return EXIT_OK
     from lamella.render.frames import render_run
 
     paths = render_run(args.run_dir, args.frames, camera=args.camera, size=_size(args.size),
@@ -192,7 +203,11 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--size", default="960x540", help="WIDTHxHEIGHT (default 960x540)")
     render.add_argument("--color-by", help="an attribute of the frames (default: interference)")
     render.add_argument("--video", help="also write this .mp4 or .gif")
-    render.add_argument("--out", help="image folder (default: RUN_DIR/render)")
+    render.add_argument("--out", help="image folder (default: RUN_DIR/render, or "
+                        "RUN_DIR/render_cycles)")
+    render.add_argument("--engine", choices=("preview", "cycles"), default="preview",
+                        help="preview (headless splats) or cycles (Blender, make blender-env)")
+    render.add_argument("--samples", type=int, default=32, help="Cycles samples per pixel")
     render.set_defaults(handler=_render)
     view = commands.add_parser("view", help="an interactive viewer of a run folder (Polyscope)")
     view.add_argument("run_dir")

@@ -5,6 +5,8 @@ A run folder holds:
 - ``frames/frame_NNNNN.vtp``: every frame's particles with all per-particle attributes
   (position, velocity, normal, thickness in m and nm, area, volume, surfactant concentration,
   surface tension, kind), and ``film.pvd``, the time series ParaView opens;
+- ``frames/surface_NNNNN.vtp`` and ``.ply`` and ``surface.pvd``: the film's triangle mesh
+  (vertices at the particles, the same attributes) when ``output.mesh`` is on;
 - ``film.usdc``: the same frames as time-sampled USD points with primvars (Houdini, Blender);
 - ``checkpoints/checkpoint_NNNNN.npz``: the simulation state every ``checkpoint_every`` frames
   (and at the end, and on Ctrl-C), with a SHA-256 checksum that is verified on loading;
@@ -37,6 +39,7 @@ from lamella.io.atomic import atomic_path, atomic_write_text
 from lamella.io.usd import UsdPointsWriter
 from lamella.io.vtk import write_pvd, write_vtp
 from lamella.physics.gas import EnclosedGas
+from lamella.render.mesh import film_mesh, write_mesh_vtp, write_ply
 from lamella.scene.builders import build_simulation
 from lamella.scene.schema import Scene
 from lamella.solver import Simulation
@@ -223,7 +226,7 @@ def _prepare(out_dir: Path, resume: bool, overwrite: bool) -> None:
         for sub in ("frames", "checkpoints"):
             for old in (out_dir / sub).glob("*"):
                 old.unlink()
-        for name in ("film.pvd", "film.usdc", "run.json"):
+        for name in ("film.pvd", "surface.pvd", "film.usdc", "run.json"):
             (out_dir / name).unlink(missing_ok=True)
     (out_dir / "frames").mkdir(exist_ok=True)
     (out_dir / "checkpoints").mkdir(exist_ok=True)
@@ -324,18 +327,38 @@ def run(
     progress = Progress(total, quiet, diagnostics, sim.steps)
     wall = time.perf_counter()
 
+    surfaces = [(t, name.replace("frame_", "surface_")) for t, name in pvd]
+
     def write_frame(frame: int) -> None:
         attributes = frame_attributes(sim)
         name = f"frames/frame_{frame:05d}.vtp"
+        field_data = {"time": sim.time, "kind_names": ",".join(KIND_NAMES)}
+        triangles = None
+        if scene.output.mesh:
+            triangles = film_mesh(sim.state.positions, sim._surface.normals,
+                                  3.0 * math.sqrt(float(np.median(attributes["area"]))))
         if scene.output.vtk:
-            write_vtp(out / name, sim.state.positions, attributes,
-                      {"time": sim.time, "kind_names": ",".join(KIND_NAMES)})
+            write_vtp(out / name, sim.state.positions, attributes, field_data)
             pvd[:] = [entry for entry in pvd if entry[1] != name] + [(sim.time, name)]
             write_pvd(out / "film.pvd", pvd)
+            if triangles is not None:
+                surface = name.replace("frame_", "surface_")
+                write_mesh_vtp(out / surface, sim.state.positions, triangles, attributes,
+                               field_data)
+                write_ply(out / surface.replace(".vtp", ".ply"), sim.state.positions, triangles,
+                          {k: attributes[k] for k in ("thickness_nm", "surfactant_concentration",
+                                                      "surface_tension")},
+                          normals=sim._surface.normals)
+                surfaces[:] = [e for e in surfaces if e[1] != surface] + [(sim.time, surface)]
+                write_pvd(out / "surface.pvd", surfaces)
         if usd is not None:
             primvars = {k: v for k, v in attributes.items() if k not in ("velocity", "normal")}
             usd.add_frame(frame, sim.state.positions, sim._surface.normals,
                           sim.state.velocities, np.full(sim.state.count, sim.spacing), primvars)
+            if triangles is not None:
+                usd.add_mesh(frame, sim.state.positions, triangles,
+                             {"thickness_nm": attributes["thickness_nm"]},
+                             normals=sim._surface.normals)
             usd.save()
         record["frames"] = [f for f in record["frames"] if f["frame"] != frame] + [
             {"frame": frame, **_diag_json(sim)}]

@@ -58,3 +58,21 @@ def test_view_screenshot_from_the_command_line(tmp_path, capsys):
     assert Image.open(shot).size == (320, 240)
     assert main(["view", str(tmp_path / "run"), "--screenshot", str(shot), "--frame", "7"]) == 2
     assert "frame" in capsys.readouterr().err
+
+
+def test_render_with_cycles_from_the_command_line(tmp_path):
+    from PIL import Image
+
+    from lamella.render.blender import find_blender
+    from lamella.runner import run
+    from lamella.scene import load_scene
+
+    if find_blender() is None:
+        pytest.skip("no Blender: run make blender-env")
+    run(load_scene("oscillating_bubble", {"output.frame_time": 5e-4,
+                                          "geometry.spacing": 2e-3}), tmp_path / "run", 1)
+    assert main(["render", str(tmp_path / "run"), "--engine", "cycles", "--frames", "1",
+                 "--size", "64x48", "--samples", "4"]) == 0
+    image = tmp_path / "run" / "render_cycles" / "frame_00001.png"
+    assert Image.open(image).size == (64, 48)
+    assert (tmp_path / "run" / "render_cycles" / "scene.blend").stat().st_size > 0

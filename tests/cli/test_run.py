@@ -63,6 +63,14 @@ def test_run_folder_matches_the_simulation(tmp_path):
     assert np.allclose(usd_points, state.positions, rtol=1e-6, atol=1e-9)
     primvar = UsdGeom.PrimvarsAPI(points_prim).GetPrimvar("thickness_nm")
     assert np.allclose(np.array(primvar.Get(3)), attributes["thickness_nm"], rtol=1e-6)
+    mesh = vtkXMLPolyDataReader()
+    mesh.SetFileName(str(out / "frames" / "surface_00003.vtp"))
+    mesh.Update()
+    assert mesh.GetOutput().GetNumberOfPolys() == 2 * state.count - 4  # a closed sphere
+    assert (out / "frames" / "surface_00003.ply").stat().st_size > 0
+    assert "frames/surface_00003.vtp" in (out / "surface.pvd").read_text()
+    surface = UsdGeom.Mesh(stage.GetPrimAtPath("/film/surface"))
+    assert len(surface.GetFaceVertexCountsAttr().Get(3)) == 2 * state.count - 4
     run_json = json.loads((out / "run.json").read_text())
     assert run_json["scene"]["scene"]["name"] == "oscillating_bubble"
     assert run_json["parameters"]["density"] == 1000.0 and run_json["lamella_version"]

@@ -148,6 +148,11 @@ def test_small_inputs() -> None:
     np.testing.assert_array_equal(film_mesh(points, -up, 2e-3), [[0, 2, 1]])
     assert film_mesh(points, up, 5e-4).shape == (0, 3)  # edges longer than the radius
     assert film_mesh(points[:2], up[:2], 2e-3).shape == (0, 3)
+    # a small domed cap of four triangles stays open (its 4-edge rim is not a hole)
+    rim = np.column_stack([np.cos(np.arange(4) * math.pi / 2), np.sin(np.arange(4) * math.pi / 2),
+                           np.zeros(4)])
+    cap = film_mesh(np.vstack([[0.0, 0.0, 0.1], rim]), np.tile([0.0, 0.0, 1.0], (5, 1)), 2.0)
+    np.testing.assert_array_equal(cap, [[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]])
     topology = mesh_topology(np.zeros((0, 3), dtype=int), 4)
     assert topology["faces"] == 0 and topology["unused_vertices"] == 4
     assert topology["euler_characteristic"] == 0

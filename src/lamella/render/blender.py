@@ -239,7 +239,8 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
 
     Args:
         run_dir: a run folder (``film.pvd`` or ``frames/frame_*.vtp``).
-        frames: frame indices (0-based, in the run's frame order), None for all.
+        frames: frame indices (0-based, in the run's frame order; repeats dropped), None for
+            all.
         size: (width, height) in pixels; samples: Cycles samples per pixel.
         out_dir: default RUN_DIR/render_cycles; gets ``frame_NNNNN.png`` (NNNNN the frame
             index) and ``scene.blend`` (last rendered frame).
@@ -259,7 +260,8 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
 
     folder = Path(run_dir)
     entries = _frames(folder)
-    chosen = list(range(len(entries))) if frames is None else [int(k) for k in frames]
+    chosen = (list(range(len(entries))) if frames is None
+              else list(dict.fromkeys(int(k) for k in frames)))  # in order, each once
     if not chosen:
         raise RenderError("frames: an empty selection")
     bad = [k for k in chosen if not 0 <= k < len(entries)]
@@ -286,7 +288,10 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
                 raise RenderError(f"{entries[k][1]}: the frame has no thickness attribute")
             normals = np.asarray(point_data["normal"], dtype=float).reshape(-1, 3)
             radius = SUPPORT_FACTOR * math.sqrt(float(np.median(point_data["area"])))
-            triangles = np.asarray(film_mesh(positions, normals, radius))
+            try:
+                triangles = np.asarray(film_mesh(positions, normals, radius))
+            except ValueError as exc:
+                raise RenderError(f"frame {k}: cannot mesh the film: {exc}") from None
             if view is None:
                 if isinstance(camera, Camera):
                     view = camera

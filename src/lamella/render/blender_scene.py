@@ -243,7 +243,7 @@ def make_mesh(scene, material, path: Path):
     if normals is not None and len(mesh.vertices) == len(normals):
         unit = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
         unit /= np.maximum(np.linalg.norm(unit, axis=1, keepdims=True), 1e-30)
-        mesh.normals_split_custom_set_from_vertices([tuple(n) for n in unit])
+        mesh.normals_split_custom_set_from_vertices(unit)
     mesh.materials.append(material)
     film = bpy.data.objects.new("film", mesh)
     scene.collection.objects.link(film)

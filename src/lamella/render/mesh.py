@@ -260,9 +260,12 @@ def _select(order, votes, forward, reverse, n_edges, min_votes):
     return keep
 
 
-def _fill_small_holes(triangles: np.ndarray, points: np.ndarray, radius: float) -> np.ndarray:
+def _fill_small_holes(triangles: np.ndarray, points: np.ndarray, normals: np.ndarray,
+                      radius: float) -> np.ndarray:
     """Close the boundary loops of 3 or 4 edges (one or two triangles, the shorter diagonal)
-    where that keeps the mesh edge-manifold and no new edge is longer than ``radius``."""
+    where that keeps the mesh edge-manifold, no new edge is longer than ``radius`` and the new
+    triangles face the normals' side (so that the outer boundary of a small open film, which
+    they would cap from behind, stays open)."""
     heads = triangles.ravel()
     tails = triangles[:, [1, 2, 0]].ravel()
     n = points.shape[0]
@@ -279,6 +282,13 @@ def _fill_small_holes(triangles: np.ndarray, points: np.ndarray, radius: float) 
 
     def short(a: int, b: int) -> float:
         return float(np.linalg.norm(points[a] - points[b]))
+
+    def facing(*corners: tuple[int, int, int]) -> bool:
+        for a, b, c in corners:
+            face = np.cross(points[b] - points[a], points[c] - points[a])
+            if float(face @ (normals[a] + normals[b] + normals[c])) <= 0.0:
+                return False
+        return True
 
     for start in sorted(outgoing):
         if start in seen or len(outgoing[start]) != 1:
@@ -298,17 +308,17 @@ def _fill_small_holes(triangles: np.ndarray, points: np.ndarray, radius: float) 
             if any(set(row) == {a, b, c} for row in triangles[np.isin(triangles[:, 0], loop)]
                    .tolist()):
                 continue  # the loop of a lone triangle
-            added.append((a, c, b))
+            if facing((a, c, b)):
+                added.append((a, c, b))
         elif len(loop) == 4:
             a, b, c, d = loop
             options = sorted([(short(a, c), (a, c)), (short(b, d), (b, d))])
             for length, (p, q) in options:
                 if length <= radius and min(p, q) * n + max(p, q) not in edges:
-                    if (p, q) == (a, c):
-                        added += [(a, c, b), (a, d, c)]
-                    else:
-                        added += [(b, d, c), (b, a, d)]
-                    break
+                    pair = [(a, c, b), (a, d, c)] if (p, q) == (a, c) else [(b, d, c), (b, a, d)]
+                    if facing(*pair):
+                        added += pair
+                        break
     if not added:
         return triangles
     return np.concatenate([triangles, np.array(added, dtype=np.int64)])
@@ -339,8 +349,8 @@ def film_mesh(
             counter-clockwise seen from the side they point to).
         support_radius: neighbourhood radius r_c, m: neighbours within it are triangulated
             together, and no triangle edge is longer. About 3 particle spacings (the kernel
-            support radius, ``lamella.surface.SUPPORT_FACTOR`` times the spacing) works well;
-            it must exceed the largest gap to be bridged (~1.5 spacings).
+            support radius, ``lamella.surface.SUPPORT_FACTOR`` times the spacing) works well
+            for quasi-uniform particles; gaps wider than it stay holes.
         max_normal_angle: neighbours whose normals differ by more are not meshed together, rad,
             in (0, pi].
         cocircular_tolerance: relative slack of the cocircularity test, >= 0 (see the module
@@ -422,7 +432,7 @@ def film_mesh(
     forward_id = inverse[: 3 * t].reshape(t, 3)
     reverse_id = inverse[3 * t :].reshape(t, 3)
     keep = _select(order, votes, forward_id, reverse_id, keys.shape[0], int(min_votes))
-    triangles = _fill_small_holes(candidates[keep], points, radius)
+    triangles = _fill_small_holes(candidates[keep], points, normal, radius)
     # rotate each row to start at its smallest index (orientation kept), then sort the rows
     first = np.argmin(triangles, axis=1)
     rows = np.arange(triangles.shape[0])[:, None]
@@ -468,21 +478,17 @@ def _as_triangles(triangles: object, n_vertices: int | None = None) -> np.ndarra
     return array
 
 
-def _edges(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Undirected edges (E, 2) (min, max), their face counts, and for each edge the number of
-    its uses in the direction min -> max."""
+def _edges(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Undirected edges (E, 2) (min, max), their face counts, for each edge the number of its
+    uses in the direction min -> max, and the edge of each half-edge (3T,) (row-major)."""
     heads = triangles.ravel()
     tails = triangles[:, [1, 2, 0]].ravel()
-    low = np.minimum(heads, tails)
-    high = np.maximum(heads, tails)
-    pairs = np.column_stack([low, high])
-    if pairs.shape[0] == 0:
-        empty = np.zeros(0, dtype=np.int64)
-        return np.zeros((0, 2), dtype=np.int64), empty, empty
-    edges, inverse, counts = np.unique(pairs, axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.ravel()
-    up = np.bincount(inverse, weights=(heads < tails), minlength=edges.shape[0]).astype(np.int64)
-    return edges, counts.astype(np.int64), up
+    base = int(triangles.max()) + 1 if triangles.size else 1
+    keys = np.minimum(heads, tails) * base + np.maximum(heads, tails)
+    unique, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
+    edges = np.column_stack([unique // base, unique % base]).astype(np.int64)
+    up = np.bincount(inverse, weights=heads < tails, minlength=unique.shape[0]).astype(np.int64)
+    return edges, counts.astype(np.int64), up, inverse
 
 
 def mesh_boundary_edges(triangles: np.ndarray) -> np.ndarray:
@@ -490,18 +496,8 @@ def mesh_boundary_edges(triangles: np.ndarray) -> np.ndarray:
     in the direction its triangle traverses it (so a consistently oriented mesh's boundary
     loops run head to tail); rows sorted."""
     tris = _as_triangles(triangles)
-    heads = tris.ravel()
-    tails = tris[:, [1, 2, 0]].ravel()
-    edges, counts, _ = _edges(tris)
-    if edges.shape[0] == 0:
-        return np.zeros((0, 2), dtype=np.int64)
-    single = edges[counts == 1]
-    directed = np.column_stack([heads, tails])
-    key_single = single[:, 0] * (int(tris.max()) + 1) + single[:, 1]
-    low = np.minimum(heads, tails)
-    high = np.maximum(heads, tails)
-    key_all = low * (int(tris.max()) + 1) + high
-    out = directed[np.isin(key_all, key_single)]
+    _, counts, _, inverse = _edges(tris)
+    out = np.column_stack([tris.ravel(), tris[:, [1, 2, 0]].ravel()])[counts[inverse] == 1]
     return out[np.lexsort((out[:, 1], out[:, 0]))]
 
 
@@ -536,7 +532,7 @@ def mesh_topology(triangles: np.ndarray, n_vertices: int) -> dict[str, int]:
     tris = _as_triangles(triangles, n)
     used = np.zeros(n, dtype=bool)
     used[tris.ravel()] = True
-    edges, counts, up = _edges(tris)
+    edges, counts, up, _ = _edges(tris)
     boundary = edges[counts == 1]
     two = counts == 2
     misoriented = int(np.count_nonzero(two & (up != 1)))
@@ -549,15 +545,12 @@ def mesh_topology(triangles: np.ndarray, n_vertices: int) -> dict[str, int]:
         heads = tris.ravel()
         tails = tris[:, [1, 2, 0]].ravel()
         prevs = tris[:, [2, 0, 1]].ravel()
-        node_a = np.column_stack([heads, tails])
-        node_b = np.column_stack([heads, prevs])
-        nodes, inverse = np.unique(np.concatenate([node_a, node_b]), axis=0,
+        nodes, inverse = np.unique(np.concatenate([heads * n + tails, heads * n + prevs]),
                                    return_inverse=True)
-        inverse = inverse.ravel()
         m = heads.shape[0]
         fan = _components(nodes.shape[0], inverse[:m], inverse[m:])
-        fans_per_vertex = np.bincount(np.unique(np.column_stack([nodes[:, 0], fan]), axis=0)[:, 0],
-                                      minlength=n)
+        vertex_fans = np.unique(nodes // n * (nodes.shape[0] + 1) + fan) // (nodes.shape[0] + 1)
+        fans_per_vertex = np.bincount(vertex_fans, minlength=n)
         non_manifold_vertices = int(np.count_nonzero(fans_per_vertex > 1))
     else:
         components = 0

@@ -232,6 +232,9 @@ class Output(Table):
                                                           "this many frames.")
     vtk: bool = Field(True, description="Write frames/frame_NNNNN.vtp and film.pvd.")
     usd: bool = Field(True, description="Write film.usdc (time-sampled points and primvars).")
+    mesh: bool = Field(True, description="Also write the film's triangle mesh (vertices at the "
+                       "particles): frames/surface_NNNNN.vtp and .ply, surface.pvd, and "
+                       "/film/surface in film.usdc.")
 
 
 class Render(Table):
