@@ -100,3 +100,17 @@ def test_missing_run_and_exit_codes(tmp_path, capsys, run_folder, monkeypatch):
     assert not video.exists() and not list(video.parent.iterdir())  # no partial video
     assert main(["render", str(run_folder), "--size", "64x48", "--out",
                  str(tmp_path / "png")]) == 0
+
+
+def test_scene_camera_and_turntable(tmp_path):
+    def views(motion):
+        scene = load_scene("irregular_bubble", {  # an ellipsoid: its views differ as it turns
+            "output.frame_time": 2e-4, "geometry.spacing": 2e-3,
+            "render.camera_position": [0.0, -0.08, 0.0], "render.camera_motion": motion})
+        run(scene, tmp_path / motion, 2, overwrite=True)
+        paths = render_run(tmp_path / motion, "0:1", size=(96, 64))
+        first, second = (imageio.imread(p).astype(float) for p in paths)
+        return np.abs(first - second).mean()
+
+    fixed, orbit = views("fixed"), views("orbit")
+    assert orbit > 3 * fixed  # half a turn between the two frames, against a still camera

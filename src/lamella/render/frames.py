@@ -110,7 +110,7 @@ def _camera(run_dir: Path, positions: np.ndarray, camera: str | None) -> tuple[C
     if render.get("camera_position"):
         target = render.get("camera_target") or fitted.target
         fitted = Camera(tuple(render["camera_position"]), tuple(target))
-    return fitted, camera == "orbit"
+    return fitted, camera == "orbit" or render.get("camera_motion") == "orbit"
 
 
 def _colorbar(image: np.ndarray, name: str, lo: float, hi: float) -> np.ndarray:

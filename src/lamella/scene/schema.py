@@ -242,6 +242,9 @@ class Render(Table):
 
     camera_position: Vector | None = Field(None, description="Camera position, m.")
     camera_target: Vector | None = Field(None, description="Point the camera looks at, m.")
+    camera_motion: Literal["fixed", "orbit"] = Field(
+        "fixed", description="'orbit' turns the camera once around the vertical axis through "
+        "its target over the rendered frames (a turntable).")
 
 
 class Scene(Table):
