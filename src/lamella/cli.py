@@ -116,11 +116,11 @@ def _size(text: str) -> tuple[int, int]:
 def _render(args: argparse.Namespace) -> int:
     if args.engine == "cycles":
         from lamella.render.blender import render_cycles
-        from lamella.render.frames import RenderError, _frames, _select
+        from lamella.render.frames import RenderError, run_frames, select_frames
 
         if args.color_by or args.video:
             raise RenderError("--engine cycles: --color-by and --video are preview options")
-        frames = _select(_frames(Path(args.run_dir)), args.frames)
+        frames = select_frames(run_frames(Path(args.run_dir)), args.frames)
         paths = render_cycles(args.run_dir, frames, size=_size(args.size), samples=args.samples,
                               out_dir=args.out, camera=args.camera)
         print(f"lamella: {len(paths)} Cycles images and scene.blend in {paths[0].parent}")

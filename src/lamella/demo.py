@@ -15,7 +15,7 @@ from lamella.analytic import coupled_shape_modes, shape_amplitude
 from lamella.render.frames import render_run
 from lamella.runner import run as run_scene
 from lamella.scene import load_scene
-from lamella.scene.builders import _air_mass, _working_point
+from lamella.scene.builders import air_added_mass_of, working_point
 
 
 def run(out_dir: str | Path = "runs/demo", periods: float = 2.5, spacing: float | None = None,
@@ -25,9 +25,10 @@ def run(out_dir: str | Path = "runs/demo", periods: float = 2.5, spacing: float 
     if spacing is not None:
         overrides["geometry.spacing"] = spacing
     scene = load_scene("oscillating_bubble", overrides)
-    tension, modulus = _working_point(scene)
-    omegas, _ = coupled_shape_modes(scene.geometry.radius, tension, modulus,
-                                    scene.fluid.density * scene.film.thickness, _air_mass(scene))
+    tension, modulus = working_point(scene)
+    film_mass = scene.fluid.density * scene.film.thickness
+    omegas, _ = coupled_shape_modes(scene.geometry.radius, tension, modulus, film_mass,
+                                    air_added_mass_of(scene))
     frames = math.ceil(periods * 2 * math.pi / omegas[0] / frame_time)
     print(f"lamella demo: {scene.scene.description}; R = {scene.geometry.radius} m, "
           f"h = {scene.film.thickness * 1e9:.0f} nm, gamma = {tension:.3f} N/m, "

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from lamella.io.vtk import read_vtp
-from lamella.render.frames import RenderError, _camera, _frames
+from lamella.render.frames import RenderError, run_camera, run_frames
 from lamella.render.interference import DEFAULT_EXPOSURE
 from lamella.render.preview import Camera
 
@@ -259,7 +259,7 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
     from lamella.render.mesh import film_mesh
 
     folder = Path(run_dir)
-    entries = _frames(folder)
+    entries = run_frames(folder)
     chosen = (list(range(len(entries))) if frames is None
               else list(dict.fromkeys(int(k) for k in frames)))  # in order, each once
     if not chosen:
@@ -296,7 +296,7 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
                 if isinstance(camera, Camera):
                     view = camera
                 else:
-                    view, orbit = _camera(folder, positions, camera)
+                    view, orbit = run_camera(folder, positions, camera)
             shot = view.orbit(2 * math.pi * n / len(chosen)) if orbit else view
             mesh = work / f"frame_{k:05d}.npz"
             try:

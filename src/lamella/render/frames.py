@@ -59,7 +59,7 @@ def interference_colors(thickness: np.ndarray, angles: np.ndarray) -> np.ndarray
             + (1 - fx) * fy * lut.rgb[i, j + 1] + fx * fy * lut.rgb[i + 1, j + 1])
 
 
-def _frames(run_dir: Path) -> list[tuple[float, Path]]:
+def run_frames(run_dir: Path) -> list[tuple[float, Path]]:
     if not run_dir.is_dir():
         raise RenderError(f"{run_dir}: no such run folder")
     pvd = run_dir / "film.pvd"
@@ -72,7 +72,7 @@ def _frames(run_dir: Path) -> list[tuple[float, Path]]:
     return entries
 
 
-def _select(entries: list, frames: str | None) -> list[int]:
+def select_frames(entries: list, frames: str | None) -> list[int]:
     count = len(entries)
     if not frames:
         return list(range(count))
@@ -90,7 +90,7 @@ def _select(entries: list, frames: str | None) -> list[int]:
     return list(range(first, last + 1))
 
 
-def _camera(run_dir: Path, positions: np.ndarray, camera: str | None) -> tuple[Camera, bool]:
+def run_camera(run_dir: Path, positions: np.ndarray, camera: str | None) -> tuple[Camera, bool]:
     """The camera and whether it orbits. ``camera``: None (the scene's, else fitted), "orbit",
     or "x,y,z" (a position, m, looking at the points' centre)."""
     if camera and camera != "orbit":
@@ -145,8 +145,8 @@ def render_run(run_dir: str | Path, frames: str | None = None, *, camera: str | 
     from PIL import Image
 
     folder = Path(run_dir)
-    entries = _frames(folder)
-    chosen = _select(entries, frames)
+    entries = run_frames(folder)
+    chosen = select_frames(entries, frames)
     width, height = size
     if width < 16 or height < 16 or width * height > 64_000_000:
         raise RenderError(f"--size {width}x{height}: allowed: 16x16 to 8000x8000 pixels")
@@ -162,7 +162,7 @@ def render_run(run_dir: str | Path, frames: str | None = None, *, camera: str | 
         values = np.concatenate([d[1][color_by].reshape(len(d[0]), -1) for d in data])
         magnitude = np.linalg.norm(values, axis=1) if values.shape[1] > 1 else values[:, 0]
         lo, hi = float(magnitude.min()), float(magnitude.max())
-    cam, orbit = _camera(folder, data[0][0], camera)
+    cam, orbit = run_camera(folder, data[0][0], camera)
     out = folder / "render" if out_dir is None else Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     images, paths = [], []

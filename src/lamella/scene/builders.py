@@ -57,7 +57,7 @@ def _rotation(degrees: tuple[float, float, float]) -> np.ndarray:
     return rz @ ry @ rx
 
 
-def _working_point(scene: Scene) -> tuple[float, float]:
+def working_point(scene: Scene) -> tuple[float, float]:
     """Tension (N/m) and film elasticity (N/m) at the film's surfactant concentration."""
     s, c = scene.surfactant, np.array([scene.film.surfactant_concentration])
     eos = EquationOfState(s.equation_of_state)
@@ -67,7 +67,7 @@ def _working_point(scene: Scene) -> tuple[float, float]:
                                             s.saturation_concentration)[0])
 
 
-def _air_mass(scene: Scene) -> float:
+def air_added_mass_of(scene: Scene) -> float:
     air, g = scene.air, scene.geometry
     if air.model == "constant":
         return air.added_mass
@@ -87,9 +87,10 @@ def build_state(scene: Scene) -> FilmState:
     state.surfactant_amount = concentration * areas
     free = ~state.has_flag(ParticleFlag.RIM)
     if g.perturbation.kind == "l2_mode" and g.perturbation.amplitude > 0.0:
-        tension, modulus = _working_point(scene)
-        _, vectors = coupled_shape_modes(g.radius or 1.0, tension, modulus,
-                                         scene.fluid.density * film.thickness, _air_mass(scene))
+        tension, modulus = working_point(scene)
+        film_mass = scene.fluid.density * film.thickness
+        _, vectors = coupled_shape_modes(g.radius or 1.0, tension, modulus, film_mass,
+                                         air_added_mass_of(scene))
         w, v = vectors[:, 0] / vectors[0, 0]
         shift = shape_mode_displacement(state.positions, w, v, g.perturbation.amplitude)
         state.positions = state.positions + np.where(free[:, None], shift, 0.0)
@@ -141,7 +142,7 @@ def build_parameters(scene: Scene) -> FilmParameters:
         tension_clean=s.tension_clean, equation_of_state=s.equation_of_state,
         temperature=s.temperature, saturation_concentration=s.saturation_concentration,
         surface_diffusivity=s.diffusivity, gravity=scene.forces.gravity,
-        air_added_mass=_air_mass(scene), kernel=solver.kernel,
+        air_added_mass=air_added_mass_of(scene), kernel=solver.kernel,
         support_factor=solver.support_factor, marangoni_form=solver.marangoni_form,
         background_pressure=solver.background_pressure, hyperviscosity=solver.hyperviscosity,
         xsph=solver.xsph, artificial_viscosity=solver.artificial_viscosity,
