@@ -53,13 +53,18 @@ from lamella.physics.surfactant import (
 )
 from lamella.physics.thickness import advect_thickness, match_volume, xsph_velocity
 from lamella.physics.viscosity import hyperviscous_change, mass_laplacian, trouton_acceleration
+from lamella.droplets import DropletState
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import PointSurface
+from lamella.topology.params import Rupture, TopologyParameters
 
 __all__ = ["Boundaries", "Simulation", "SimulationError", "Wire"]
 
 Motion = Fixed | Translation | Rotation | ScriptedPath
-STAGES = ("forces", "gas", "integrate", "transport", "geometry")
+STAGES = ("forces", "gas", "integrate", "transport", "geometry", "topology")
+TOPOLOGY_EVENTS = ("ruptures", "ruptured_particles", "film_to_droplet", "droplet_to_film",
+                   "droplet_coalescence", "inserted", "merged", "gas_released")
+"""The topology event counts of ``Simulation.events`` (``diagnostics()["events"]``)."""
 """The stages of a step, in order, as ``Simulation.timings`` names them."""
 
 
@@ -126,6 +131,12 @@ class Simulation:
         gas_reference: point of the gas volume's divergence theorem, m (on the wall for a half
             bubble; default the particles' centroid).
         seed: seed of ``rng``, the random stream of stochastic scene forces (checkpointed).
+        topology: rupture, film <-> droplet transitions and resampling (default: on, with the
+            documented defaults of ``TopologyParameters``).
+        ruptures: scene events that open holes (``Rupture``: time, centre, radius).
+
+    Attributes besides the arguments: ``state`` (the film), ``droplets`` (``DropletState``,
+    the liquid that left the film), ``time``, ``steps``, ``events`` (counts), ``gas``.
     """
 
     def __init__(
@@ -139,6 +150,8 @@ class Simulation:
         adiabatic_index: float = 1.0,
         gas_reference: np.ndarray | None = None,
         seed: int = 0,
+        topology: TopologyParameters | None = None,
+        ruptures: Sequence[Rupture] = (),
     ) -> None:
         if not isinstance(state, FilmState):
             raise ValueError(f"state: {type(state).__name__}; allowed: a lamella.FilmState")
@@ -152,6 +165,16 @@ class Simulation:
         self.dt = 0.0
         self.dt_bound = ""
         self.events: dict[str, int] = {"degenerate_frames": 0, "failed_fits": 0, "contacts": 0}
+        self.events.update(dict.fromkeys(TOPOLOGY_EVENTS, 0))
+        self.topology = TopologyParameters() if topology is None else topology
+        if not isinstance(self.topology, TopologyParameters):
+            raise ValueError(f"topology: {type(topology).__name__}; allowed: "
+                             "TopologyParameters")
+        self.ruptures = tuple(ruptures)
+        for k, event in enumerate(self.ruptures):
+            if not isinstance(event, Rupture):
+                raise ValueError(f"ruptures[{k}]: {type(event).__name__}; allowed: Rupture")
+        self.droplets = DropletState.empty()
         self.rng = np.random.default_rng(seed)
         self.timings: dict[str, float] = dict.fromkeys(STAGES, 0.0)
         """Wall time spent in each stage of ``step``, s, accumulated."""
