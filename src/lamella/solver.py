@@ -22,6 +22,7 @@ Per step (symplectic Euler: forces from the state at t, then v(t + dt), then x(t
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 import time
@@ -53,10 +54,19 @@ from lamella.physics.surfactant import (
 )
 from lamella.physics.thickness import advect_thickness, match_volume, xsph_velocity
 from lamella.physics.viscosity import hyperviscous_change, mass_laplacian, trouton_acceleration
-from lamella.droplets import DropletState
+from lamella.droplets import DropletState, coalesce, drag_factor
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import PointSurface
+from lamella.topology.edges import (
+    edge_moments,
+    edge_traction,
+    edge_weight,
+    rows_subset,
+    shock_viscosity_acceleration,
+)
 from lamella.topology.params import Rupture, TopologyParameters
+from lamella.topology.resample import ResampleBudgetError, resample
+from lamella.topology.transitions import capture_droplets, to_droplets
 
 __all__ = ["Boundaries", "Simulation", "SimulationError", "Wire"]
 
@@ -175,6 +185,8 @@ class Simulation:
             if not isinstance(event, Rupture):
                 raise ValueError(f"ruptures[{k}]: {type(event).__name__}; allowed: Rupture")
         self.droplets = DropletState.empty()
+        self._budget = (4 * state.count if self.topology.max_particles is None
+                        else self.topology.max_particles)
         self.rng = np.random.default_rng(seed)
         self.timings: dict[str, float] = dict.fromkeys(STAGES, 0.0)
         """Wall time spent in each stage of ``step``, s, accumulated."""
@@ -221,42 +233,82 @@ class Simulation:
 
     # --- geometry and fields ---------------------------------------------------------------
 
-    def _geometry(self, state: FilmState, step: int) -> PointSurface:
+    def _geometry(self, state: FilmState, step: int, *, strict: bool = True) -> PointSurface:
         """The surface and fields of ``state``; they replace the current ones only if the state
         passes the checks (a particle without neighbours, a concentration at the Langmuir
-        saturation, a tension <= 0 raise ``SimulationError`` for ``step``)."""
+        saturation, a tension <= 0 raise ``SimulationError`` for ``step``). With ``strict``
+        False such particles are listed in the field "defects" instead, for the topology stage
+        to turn into droplets (liquid that has left the film or piled up beyond what a film
+        particle represents)."""
         p = self.params
         surface = PointSurface(state, self.support_radius, kernel=p.kernel)
-        lonely = np.flatnonzero(surface.neighbor_counts <= 1)
-        if lonely.size:
-            raise SimulationError(step, "neighbour count", int(lonely[0]),
+        defects = np.zeros(state.count, dtype=bool)
+        lonely = surface.neighbor_counts <= 1
+        if lonely.any() and strict:
+            raise SimulationError(step, "neighbour count", int(np.flatnonzero(lonely)[0]),
                                   "is 0 (the particle left the film)")
+        defects |= lonely
         thickness = surface.thickness()
+        edge, inward = self._edges(surface, state)
+        if edge.any():  # the kernel sum misses the support beyond a free edge
+            thickness = thickness / (1.0 - edge * (1.0 - np.clip(self._coverage, 0.3, 1.0)))
         areas = state.volumes / thickness
         concentration = state.surfactant_amount / areas
         if p.equation_of_state is EquationOfState.LANGMUIR:
-            over = np.flatnonzero(concentration >= p.saturation_concentration)
-            if over.size:
-                i = int(over[0])
+            over = concentration >= p.saturation_concentration
+            if over.any() and strict:
+                i = int(np.flatnonzero(over)[0])
                 raise SimulationError(step, "surfactant concentration", i,
                                       f"is {concentration[i]:.4g} mol/m^2, at or above the "
                                       f"Langmuir saturation {p.saturation_concentration:.4g}")
+            defects |= over
+            concentration = np.minimum(concentration, 0.999 * p.saturation_concentration)
         tension = surface_tension(concentration, p.equation_of_state, p.tension_clean,
                                   p.temperature, p.saturation_concentration)
-        slack = np.flatnonzero(tension <= 0.0)
-        if slack.size:
-            i = int(slack[0])
+        slack = ~(tension > 0.0)
+        if slack.any() and strict:
+            i = int(np.flatnonzero(slack)[0])
             raise SimulationError(step, "surface tension", i,
                                   f"is {tension[i]:.4g} N/m at a concentration of "
                                   f"{concentration[i]:.4g} mol/m^2; allowed: > 0")
+        defects |= slack
         self._fields = {
             "thickness": thickness,
             "areas": areas,
             "kappa": surface.mean_curvature(),
             "concentration": concentration,
             "tension": tension,
+            "edge": edge,
+            "inward": inward,
+            "defects": defects,
         }
         return surface
+
+    def _edges(self, surface: PointSurface, state: FilmState) -> tuple[np.ndarray, np.ndarray]:
+        """Edge weight (N,) and unit direction into the film (N, 3) of every particle
+        (``topology.edges``); sets ``_coverage``."""
+        args = (state.positions, surface.tangent1, surface.tangent2, surface.support_radius,
+                self.params.kernel.code)
+        nb = surface.neighbors
+        moment, coverage, _ = edge_moments(nb.offsets, nb.indices, state.positions,
+                                           state.volumes, state.thickness, *args)
+        ghosts = surface.ghosts
+        if ghosts is not None:
+            g = ghosts.sources
+            m2, c2, _ = edge_moments(ghosts.neighbors.offsets, ghosts.neighbors.indices,
+                                     ghosts.positions, ghosts.volumes, state.thickness[g], *args)
+            moment += m2
+            coverage += c2
+        self._coverage = coverage
+        weight = edge_weight(moment, coverage, surface.support_radius)
+        weight[self._wire_mask(state)] = 0.0
+        length = np.sqrt((moment**2).sum(axis=1))
+        inward = moment / np.where(length > 0.0, length, 1.0)[:, None]
+        return weight, inward
+
+    @staticmethod
+    def _wire_mask(state: FilmState) -> np.ndarray:
+        return state.has_flag(ParticleFlag.RIM) | state.has_flag(ParticleFlag.FIXED)
 
     # --- time step --------------------------------------------------------------------------
 
@@ -321,6 +373,7 @@ class Simulation:
                     ghosts.volumes, f["thickness"][g], pressure[g], state.positions,
                     surface.tangent1, surface.tangent2, f["thickness"], pressure, p.density,
                     surface.support_radius, kind)
+            acc += self._free_edge_acceleration(surface, pressure)
         else:
             acc = (2.0 / rho_h)[:, None] * surface.gradient(f["tension"])
         nu = p.viscosity / p.density + p.artificial_viscosity
@@ -336,6 +389,36 @@ class Simulation:
         an = np.einsum("ij,ij->i", acc, normals) + normal_stress / rho_h
         tangential = acc - np.einsum("ij,ij->i", acc, normals)[:, None] * normals
         return tangential, an
+
+    def _free_edge_acceleration(self, surface: PointSurface, pressure: np.ndarray
+                                ) -> np.ndarray:
+        """Tension on free edges and the rim's shock viscosity (``topology.edges``), (N, 3)
+        m/s^2; zero on films without free edges."""
+        p, f, state = self.params, self._fields, self.state
+        weight = f["edge"]
+        rows = np.flatnonzero(weight > 0.0)
+        acc = np.zeros((state.count, 3))
+        if rows.size == 0:
+            return acc
+        nb = surface.neighbors
+        offsets, indices = rows_subset(nb.offsets, nb.indices, rows)
+        # the pair form's push of a uniform pressure P_i on i: P_i x its push at P = 1
+        push = np.zeros((state.count, 3))
+        push[rows] = pressure[rows, None] * pair_pressure_acceleration(
+            offsets, indices, state.positions, state.volumes, f["thickness"],
+            np.ones(state.count), state.positions[rows], surface.tangent1[rows],
+            surface.tangent2[rows], f["thickness"][rows], np.ones(rows.size), p.density,
+            surface.support_radius, p.kernel.code)
+        acc += edge_traction(weight, f["inward"], push, f["tension"], f["thickness"],
+                             f["areas"], p.density)
+        alpha = self.topology.shock_viscosity
+        if alpha > 0.0:
+            signal = np.sqrt(2.0 * f["tension"].max() / (p.density * f["thickness"]))
+            acc += shock_viscosity_acceleration(
+                nb.offsets, nb.indices, state.positions, state.velocities, surface.tangent1,
+                surface.tangent2, state.volumes, f["thickness"], weight, signal, alpha,
+                0.5 * surface.support_radius, surface.support_radius, p.kernel.code)
+        return acc
 
     def step(self, dt: float | None = None) -> float:
         """Advance one step of ``dt`` s (default: the stable dt); returns the dt taken."""
@@ -416,21 +499,130 @@ class Simulation:
             rims=self._moved_rims(new_time), spacing=state.spacing,
         )
         clock.append(time.perf_counter())
-        surface_next = self._geometry(new, step)
+        enabled = self.topology.enabled
+        surface_next = self._geometry(new, step, strict=not enabled)
         new.thickness = match_volume(thickness, self._fields["thickness"], new.volumes)
+        clock.append(time.perf_counter())
+        events = dict.fromkeys(TOPOLOGY_EVENTS, 0)
+        drops = self._move_droplets(dt)
+        gases = list(self.gas)
+        if enabled:
+            new, surface_next, drops, gases = self._change_topology(
+                new, surface_next, drops, gases, step, new_time, events)
         clock.append(time.perf_counter())
         for stage, start, end in zip(STAGES, clock[:-1], clock[1:], strict=True):
             self.timings[stage] += end - start
-        self.state, self._surface = new, surface_next
+        self.state, self._surface, self.droplets, self.gas = new, surface_next, drops, gases
+        self._wire = self._wire_mask(new)
+        for name, count in events.items():
+            self.events[name] += count
         self.time = new_time
         self.steps = step
         self.dt, self.dt_bound = dt, bound
         self._last_acceleration = float(np.sqrt((acceleration**2).sum(axis=1))[free].max()
-                                        if free.any() else 0.0)
+                                        if free.any() else 0.0)  # of the step's particles
         self.events["degenerate_frames"] += surface.degenerate_frames
         self.events["failed_fits"] += surface.failed_fits
         self.events["contacts"] += contacts
         return dt
+
+    # --- topology ---------------------------------------------------------------------------
+
+    def _move_droplets(self, dt: float) -> DropletState:
+        """The droplets after a step of ``dt``: gravity, the air's drag (implicit), obstacles."""
+        drops = self.droplets.copy()
+        if drops.count == 0:
+            return drops
+        p, t = self.params, self.topology
+        drops.velocities += dt * np.asarray(p.gravity)
+        speed = np.sqrt((drops.velocities**2).sum(axis=1))
+        drops.velocities *= drag_factor(drops.radii, speed, dt, t.air_density, t.air_viscosity,
+                                        p.density)[:, None]
+        for obstacle in self.boundaries.obstacles:
+            obstacle.project(drops.positions, drops.velocities, dt, 0.0)
+        drops.positions += dt * drops.velocities
+        return drops
+
+    def _change_topology(self, state, surface, drops, gases, step, new_time, events):
+        """Ruptures, film -> droplet transitions, droplet capture and coalescence, resampling
+        (the order of docs/design/topology.md); returns the film, its surface, the droplets
+        and the gases after them. Counts go into ``events``."""
+        t = self.topology
+        # a scene rupture acts in the step whose interval [t, t + dt) holds its time
+        due = [e for e in self.ruptures if self.time <= e.time < new_time]
+        for _ in range(4):  # a conversion can leave neighbours without film: repeat
+            f = self._fields
+            free = ~self._wire_mask(state)
+            convert = free & f["defects"]
+            events["film_to_droplet"] += int(convert.sum())
+            opened = np.zeros(state.count, dtype=bool)
+            for event in due:
+                opened |= free & (np.linalg.norm(state.positions - np.asarray(event.center),
+                                                 axis=1) <= event.radius)
+                events["ruptures"] += 1
+            due = []
+            thin = free & (f["thickness"] < t.critical_thickness) & ~opened
+            if thin.any():
+                events["ruptures"] += 1
+            opened |= thin
+            events["ruptured_particles"] += int(opened.sum())
+            lonely = free & ~convert & (surface.neighbor_counts - 1 < t.min_neighbors)
+            edge = f["edge"]
+            interior = edge == 0.0
+            if interior.any():
+                reference = float(np.median(f["thickness"][interior]))
+                rim = free & (edge > 0.5) & (f["thickness"] > t.rim_thickness_ratio * reference)
+            else:
+                rim = np.zeros(state.count, dtype=bool)
+            shed = (lonely | rim) & ~opened & ~convert
+            events["film_to_droplet"] += int(shed.sum())
+            convert |= opened | shed
+            if not convert.any():
+                break
+            # a closed film with a hole holds no gas any more
+            holes = convert & (surface.neighbor_counts - 1 >= t.min_neighbors)
+            kept = [g for g in gases if not holes[g.particles].any()]
+            events["gas_released"] += len(gases) - len(kept)
+            state, drops, origin = to_droplets(state, drops, convert)
+            gases = self._remap_gases(kept, origin, convert.size)
+            surface = self._geometry(state, step, strict=False)
+        f = self._fields
+        interior = (f["edge"] == 0.0) & ~self._wire_mask(state)
+        state, drops, captured = capture_droplets(state, drops, interior, self.spacing,
+                                                  t.droplet_capture)
+        events["droplet_to_film"] += captured
+        drops, merged = coalesce(drops)
+        events["droplet_coalescence"] += merged
+        if step % t.resample_every == 0:
+            try:
+                result = resample(state, self._fields["areas"], self.spacing,
+                                  split_factor=t.split_factor, merge_factor=t.merge_factor,
+                                  max_particles=self._budget)
+            except ResampleBudgetError as exc:
+                raise SimulationError(step, "particle count", -1, f"would exceed the budget: "
+                                      f"{exc}") from None
+            if result.inserted or result.merged:
+                events["inserted"] += result.inserted
+                events["merged"] += result.merged
+                origin = result.origin.copy()
+                origin[origin < 0] = result.merged_pairs[:, 0]
+                gases = self._remap_gases(gases, origin, state.count)
+                state = result.state
+        if captured or events["inserted"] or events["merged"]:
+            surface = self._geometry(state, step, strict=False)
+        return state, surface, drops, gases
+
+    @staticmethod
+    def _remap_gases(gases, origin: np.ndarray, old_count: int):
+        """The gases with their particle indices renumbered: new particle k belongs to a gas
+        when the old particle it comes from (``origin[k]``) did."""
+        remapped = []
+        for gas in gases:
+            member = np.zeros(old_count, dtype=bool)
+            member[gas.particles] = True
+            idx = np.flatnonzero(member[origin])
+            remapped.append(dataclasses.replace(gas, particles=idx))
+        return remapped
 
     def _resolve_wires(self, state: FilmState) -> list[tuple[np.ndarray, np.ndarray, Motion]]:
         """(indices among the wire particles, rest positions, motion) per wire."""

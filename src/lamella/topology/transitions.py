@@ -1,0 +1,76 @@
+"""Film <-> droplet transitions, conserving liquid volume, surfactant and momentum exactly.
+
+- ``to_droplets``: film particles become droplets one to one (the same volume, surfactant,
+  position and velocity), so sums and momentum are unchanged to round-off.
+- ``capture_droplets``: a droplet whose centre comes within its radius plus ``capture`` x the
+  spacing of a film particle with a full film neighbourhood (edge weight 0) merges into the
+  nearest such particle: volumes and surfactant add, the velocity becomes the
+  momentum-conserving mean, the particle stays where it is.
+
+The criteria that select particles live in ``Simulation`` (solver.py), which orders them;
+docs/design/topology.md lists them with their measurements.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from lamella.droplets import DropletState
+from lamella.state import FilmState
+
+__all__ = ["capture_droplets", "select_particles", "to_droplets"]
+
+_FIELDS = ("positions", "velocities", "normals", "tangent1", "volumes", "thickness",
+           "surfactant_amount", "flags")
+
+
+def select_particles(state: FilmState, keep: np.ndarray) -> FilmState:
+    """The film particles where the boolean mask ``keep`` is true (rims and spacing kept)."""
+    return FilmState(**{name: getattr(state, name)[keep] for name in _FIELDS},
+                     rims=state.rims, spacing=state.spacing)
+
+
+def to_droplets(state: FilmState, drops: DropletState, convert: np.ndarray
+                ) -> tuple[FilmState, DropletState, np.ndarray]:
+    """Turn the particles where ``convert`` is true into droplets appended to ``drops``;
+    returns the film, the droplets and for each remaining particle its old index."""
+    keep = ~convert
+    drops = drops.append(state.positions[convert], state.velocities[convert],
+                         state.volumes[convert], state.surfactant_amount[convert])
+    return select_particles(state, keep), drops, np.flatnonzero(keep)
+
+
+def capture_droplets(state: FilmState, drops: DropletState, interior: np.ndarray,
+                     spacing: float, capture: float) -> tuple[FilmState, DropletState, int]:
+    """Merge the droplets that touch the film into it (see the module docstring); returns the
+    film (same particles, changed volumes, surfactant and velocities), the droplets left and
+    the number captured.
+
+    Args: interior (N,) bool: film particles that may take a droplet (full neighbourhood,
+    free); spacing: m; capture: the contact distance beyond the droplet radius, in spacings.
+    """
+    hosts = np.flatnonzero(interior)
+    if drops.count == 0 or hosts.size == 0:
+        return state, drops, 0
+    radii = drops.radii
+    distance, nearest = cKDTree(state.positions[hosts]).query(drops.positions)
+    caught = distance < radii + capture * spacing
+    if not caught.any():
+        return state, drops, 0
+    state = state.copy()
+    target = hosts[nearest[caught]]
+    volume = drops.volumes[caught]
+    momentum = np.zeros((state.count, 3))
+    np.add.at(momentum, target, volume[:, None] * drops.velocities[caught])
+    added = np.bincount(target, volume, state.count)
+    total = state.volumes + added
+    touched = added > 0.0
+    state.velocities[touched] = ((state.volumes[touched, None] * state.velocities[touched]
+                                  + momentum[touched]) / total[touched, None])
+    # the host's area stays: its advected thickness grows with its volume
+    state.thickness[touched] *= total[touched] / state.volumes[touched]
+    state.volumes = total
+    state.surfactant_amount = state.surfactant_amount + np.bincount(
+        target, drops.surfactant_amount[caught], state.count)
+    return state, drops.select(~caught), int(caught.sum())
