@@ -29,7 +29,7 @@ import numpy as np
 
 from lamella._validate import as_array, require_finite
 
-__all__ = ["DropletState", "drag_factor", "coalesce"]
+__all__ = ["DropletState", "coalesce", "drag_factor"]
 
 
 @dataclass(eq=False)

@@ -5,13 +5,18 @@ A run folder holds:
 - ``frames/frame_NNNNN.vtp``: every frame's particles with all per-particle attributes
   (position, velocity, normal, thickness in m and nm, area, volume, surfactant concentration,
   surface tension, kind), and ``film.pvd``, the time series ParaView opens;
+- ``frames/droplets_NNNNN.vtp`` and ``droplets.pvd``: every frame's droplets (liquid that left
+  the film) as points with radius (m), velocity (m/s), volume (m^3) and surfactant amount
+  (mol); written for every frame, also with no droplets, so that the series is regular;
 - ``frames/surface_NNNNN.vtp`` and ``.ply`` and ``surface.pvd``: the film's triangle mesh
   (vertices at the particles, the same attributes) when ``output.mesh`` is on;
-- ``film.usdc``: the same frames as time-sampled USD points with primvars (Houdini, Blender);
+- ``film.usdc``: the same frames as time-sampled USD points with primvars (Houdini, Blender),
+  the droplets as the points ``/film/droplets`` (widths = diameters 2 r);
 - ``checkpoints/checkpoint_NNNNN.npz``: the simulation state every ``checkpoint_every`` frames
   (and at the end, and on Ctrl-C), with a SHA-256 checksum that is verified on loading;
 - ``run.json``: the scene as resolved, lamella's version, the parameters, timings, the
-  diagnostics of every frame, and the run's status.
+  diagnostics of every frame (with ``droplet_count`` and ``droplet_volume``, m^3), and the
+  run's status.
 
 Every file is written to a temporary name and renamed, so a killed run never leaves a
 half-written file. Frame 0 is the state at t = 0.
@@ -35,9 +40,10 @@ from typing import Any
 
 import numpy as np
 
+from lamella.droplets import DropletState
 from lamella.io.atomic import atomic_path, atomic_write_text
 from lamella.io.usd import UsdPointsWriter
-from lamella.io.vtk import write_pvd, write_vtp
+from lamella.io.vtk import write_droplets_vtp, write_pvd, write_vtp
 from lamella.physics.gas import EnclosedGas
 from lamella.render.mesh import film_mesh, write_mesh_vtp, write_ply
 from lamella.scene.builders import build_simulation
@@ -45,13 +51,14 @@ from lamella.scene.schema import Scene
 from lamella.solver import Simulation
 from lamella.state import FilmState, ParticleFlag
 
-__all__ = ["CheckpointError", "RunFolderError", "frame_attributes", "load_checkpoint", "run",
-           "save_checkpoint"]
+__all__ = ["CheckpointError", "RunFolderError", "droplet_attributes", "frame_attributes",
+           "load_checkpoint", "run", "save_checkpoint"]
 
 KIND_NAMES = ("film", "wire")  # the codes of the per-particle 'kind' attribute
 CHECKPOINT_FORMAT = 1
 _STATE_FIELDS = ("positions", "velocities", "normals", "tangent1", "volumes", "thickness",
                  "surfactant_amount", "flags")
+_DROPLET_FIELDS = ("positions", "velocities", "volumes", "surfactant_amount")
 
 
 class RunFolderError(ValueError):
@@ -87,6 +94,17 @@ def frame_attributes(sim: Simulation) -> dict[str, np.ndarray]:
     }
 
 
+def droplet_attributes(droplets: DropletState) -> dict[str, np.ndarray]:
+    """The per-droplet attributes written for a frame: radius (m), velocity (m/s), volume
+    (m^3), surfactant_amount (mol)."""
+    return {
+        "radius": droplets.radii,
+        "velocity": droplets.velocities,
+        "volume": droplets.volumes,
+        "surfactant_amount": droplets.surfactant_amount,
+    }
+
+
 # --- checkpoints -------------------------------------------------------------------------------
 
 
@@ -115,6 +133,7 @@ def _jsonable(value: Any) -> Any:
 def save_checkpoint(path: Path, sim: Simulation, frame: int, scene_hash: str) -> None:
     """Write the simulation's state and counters to ``path`` (.npz), atomically."""
     arrays = {name: getattr(sim.state, name) for name in _STATE_FIELDS}
+    arrays.update({f"droplet_{name}": getattr(sim.droplets, name) for name in _DROPLET_FIELDS})
     for k, gas in enumerate(sim.gas):
         arrays[f"gas{k}_particles"] = gas.particles
     meta = json.dumps(_jsonable({
@@ -139,8 +158,13 @@ def save_checkpoint(path: Path, sim: Simulation, frame: int, scene_hash: str) ->
 def load_checkpoint(path: Path, sim: Simulation, scene_hash: str) -> int:
     """Restore ``sim`` from the checkpoint at ``path``; returns its frame index.
 
+    The film may hold another number of particles than the scene's initial state (topology
+    changes), and other gases (index arrays, count); its wire particles (RIM or FIXED) must be
+    the scene's, in their order. A checkpoint without droplet arrays restores no droplets.
+
     CheckpointError if the file is missing, truncated, corrupted (checksum), of another format
-    or of another scene; ``sim`` is untouched then.
+    or of another scene, or its wire particles or gas indices do not fit; ``sim`` is untouched
+    then.
     """
     try:
         with np.load(path, allow_pickle=False) as data:
@@ -163,20 +187,33 @@ def load_checkpoint(path: Path, sim: Simulation, scene_hash: str) -> int:
                               "changed since); start a new run or restore the scene")
     state = FilmState(**{name: contents[name] for name in _STATE_FIELDS},
                       rims=sim._moved_rims(float.fromhex(meta["time"])), spacing=meta["spacing"])
-    sim.gas = [EnclosedGas(
+    wire = state.has_flag(ParticleFlag.RIM) | state.has_flag(ParticleFlag.FIXED)
+    if np.count_nonzero(wire) != np.count_nonzero(sim._wire):
+        raise CheckpointError(f"{path}: {np.count_nonzero(wire)} wire particles (RIM or FIXED); "
+                              f"the scene has {np.count_nonzero(sim._wire)}")
+    for k in range(len(meta["gas"])):
+        particles = contents[f"gas{k}_particles"]
+        if particles.size and not 0 <= particles.min() <= particles.max() < state.count:
+            raise CheckpointError(f"{path}: gas{k}_particles: indices outside the "
+                                  f"{state.count} particles")
+    if "droplet_positions" in contents:
+        droplets = DropletState(*(contents[f"droplet_{name}"] for name in _DROPLET_FIELDS))
+    else:
+        droplets = DropletState.empty()
+    gas = [EnclosedGas(
         contents[f"gas{k}_particles"], float.fromhex(g["outside_pressure"]),
         float.fromhex(g["constant"]), float.fromhex(g["adiabatic_index"]),
         float.fromhex(g["pressure_excess"]), float.fromhex(g["volume"]),
         None if g["reference"] is None else np.array([float.fromhex(v) for v in g["reference"]]),
     ) for k, g in enumerate(meta["gas"])]
-    sim.state = state
     sim._surface = sim._geometry(state, meta["steps"])
+    sim.state, sim._wire, sim.gas, sim.droplets = state, wire, gas, droplets
     sim.time = float.fromhex(meta["time"])
     sim.steps = meta["steps"]
     sim.dt = float.fromhex(meta["dt"])
     sim.dt_bound = meta["dt_bound"]
     sim._last_acceleration = float.fromhex(meta["last_acceleration"])
-    sim.events = dict(meta["events"])
+    sim.events = {**dict.fromkeys(sim.events, 0), **meta["events"]}  # counters added since: 0
     sim.rng.bit_generator.state = meta["random_state"]
     return int(meta["frame"])
 
@@ -187,14 +224,16 @@ def load_checkpoint(path: Path, sim: Simulation, scene_hash: str) -> int:
 def _snapshot(sim: Simulation) -> dict:
     """What a checkpoint needs of ``sim`` at a frame's end, in memory."""
     return {"state": sim.state.copy(), "surface": sim._surface, "fields": sim._fields,
+            "droplets": sim.droplets.copy(), "wire": sim._wire.copy(),
             "time": sim.time, "steps": sim.steps, "dt": sim.dt, "dt_bound": sim.dt_bound,
             "last_acceleration": sim._last_acceleration, "events": dict(sim.events),
-            "gas": [dataclasses.replace(g) for g in sim.gas],
+            "gas": [dataclasses.replace(g, particles=g.particles.copy()) for g in sim.gas],
             "random_state": sim.rng.bit_generator.state}
 
 
 def _restore_snapshot(sim: Simulation, snap: dict) -> None:
     sim.state, sim._surface, sim._fields = snap["state"], snap["surface"], snap["fields"]
+    sim.droplets, sim._wire = snap["droplets"], snap["wire"]
     sim.time, sim.steps, sim.dt, sim.dt_bound = snap["time"], snap["steps"], snap["dt"], \
         snap["dt_bound"]
     sim._last_acceleration, sim.events, sim.gas = snap["last_acceleration"], snap["events"], \
@@ -226,7 +265,7 @@ def _prepare(out_dir: Path, resume: bool, overwrite: bool) -> None:
         for sub in ("frames", "checkpoints"):
             for old in (out_dir / sub).glob("*"):
                 old.unlink()
-        for name in ("film.pvd", "surface.pvd", "film.usdc", "run.json"):
+        for name in ("film.pvd", "droplets.pvd", "surface.pvd", "film.usdc", "run.json"):
             (out_dir / name).unlink(missing_ok=True)
     (out_dir / "frames").mkdir(exist_ok=True)
     (out_dir / "checkpoints").mkdir(exist_ok=True)
@@ -275,6 +314,8 @@ def _params_json(sim: Simulation) -> dict:
 def _diag_json(sim: Simulation) -> dict:
     d = sim.diagnostics()
     d["momentum"] = list(d["momentum"])
+    d.setdefault("droplet_count", sim.droplets.count)
+    d.setdefault("droplet_volume", float(sim.droplets.volumes.sum()))  # m^3
     return _jsonable(d)
 
 
@@ -328,9 +369,11 @@ def run(
     wall = time.perf_counter()
 
     surfaces = [(t, name.replace("frame_", "surface_")) for t, name in pvd]
+    drops = [(t, name.replace("frame_", "droplets_")) for t, name in pvd
+             if (out / name.replace("frame_", "droplets_")).exists()]  # none in older runs
 
     def write_frame(frame: int) -> None:
-        attributes = frame_attributes(sim)
+        attributes, drop = frame_attributes(sim), droplet_attributes(sim.droplets)
         name = f"frames/frame_{frame:05d}.vtp"
         field_data = {"time": sim.time, "kind_names": ",".join(KIND_NAMES)}
         triangles = None
@@ -341,6 +384,12 @@ def run(
             write_vtp(out / name, sim.state.positions, attributes, field_data)
             pvd[:] = [entry for entry in pvd if entry[1] != name] + [(sim.time, name)]
             write_pvd(out / "film.pvd", pvd)
+            drop_name = name.replace("frame_", "droplets_")
+            write_droplets_vtp(out / drop_name, sim.droplets.positions, drop["radius"],
+                               drop["velocity"], drop["volume"], drop["surfactant_amount"],
+                               sim.time)
+            drops[:] = [e for e in drops if e[1] != drop_name] + [(sim.time, drop_name)]
+            write_pvd(out / "droplets.pvd", drops)
             if triangles is not None:
                 surface = name.replace("frame_", "surface_")
                 write_mesh_vtp(out / surface, sim.state.positions, triangles, attributes,
@@ -359,6 +408,8 @@ def run(
                 usd.add_mesh(frame, sim.state.positions, triangles,
                              {"thickness_nm": attributes["thickness_nm"]},
                              normals=sim._surface.normals)
+            usd.add_droplets(frame, sim.droplets.positions, drop["velocity"], drop["radius"],
+                             {k: drop[k] for k in ("volume", "surfactant_amount")})
             usd.save()
         record["frames"] = [f for f in record["frames"] if f["frame"] != frame] + [
             {"frame": frame, **_diag_json(sim)}]

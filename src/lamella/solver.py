@@ -40,6 +40,7 @@ from lamella.boundary import (
     ScriptedPath,
     Translation,
 )
+from lamella.droplets import DropletState, coalesce, drag_factor
 from lamella.params import FilmParameters, MarangoniForm
 from lamella.physics import gas as gas_model
 from lamella.physics.capillary import capillary_pressure
@@ -54,7 +55,6 @@ from lamella.physics.surfactant import (
 )
 from lamella.physics.thickness import advect_thickness, match_volume, xsph_velocity
 from lamella.physics.viscosity import hyperviscous_change, mass_laplacian, trouton_acceleration
-from lamella.droplets import DropletState, coalesce, drag_factor
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import PointSurface
 from lamella.topology.edges import (
@@ -410,7 +410,7 @@ class Simulation:
             surface.tangent2[rows], f["thickness"][rows], np.ones(rows.size), p.density,
             surface.support_radius, p.kernel.code)
         acc += edge_traction(weight, f["inward"], push, f["tension"], f["thickness"],
-                             f["areas"], p.density)
+                             f["areas"], p.density, conserve=not self._wire.any())
         alpha = self.topology.shock_viscosity
         if alpha > 0.0:
             signal = np.sqrt(2.0 * f["tension"].max() / (p.density * f["thickness"]))
@@ -566,7 +566,10 @@ class Simulation:
                 events["ruptures"] += 1
             opened |= thin
             events["ruptured_particles"] += int(opened.sum())
-            lonely = free & ~convert & (surface.neighbor_counts - 1 < t.min_neighbors)
+            nb = surface.neighbors
+            free_neighbors = np.add.reduceat(free[nb.indices].astype(np.int64),
+                                             nb.offsets[:-1]) if nb.indices.size else 0
+            lonely = free & ~convert & (free_neighbors - 1 < t.min_neighbors)
             edge = f["edge"]
             interior = edge == 0.0
             if interior.any():
@@ -580,6 +583,10 @@ class Simulation:
             if not convert.any():
                 break
             # a closed film with a hole holds no gas any more
+            if convert.sum() >= state.count:
+                raise SimulationError(step, "film", int(np.flatnonzero(convert)[0]),
+                                      "is the film's last particle: the whole film has turned "
+                                      "into droplets")
             holes = convert & (surface.neighbor_counts - 1 >= t.min_neighbors)
             kept = [g for g in gases if not holes[g.particles].any()]
             events["gas_released"] += len(gases) - len(kept)
@@ -610,6 +617,7 @@ class Simulation:
                 state = result.state
         if captured or events["inserted"] or events["merged"]:
             surface = self._geometry(state, step, strict=False)
+        state.thickness = match_volume(state.thickness, self._fields["thickness"], state.volumes)
         return state, surface, drops, gases
 
     @staticmethod
@@ -725,10 +733,16 @@ class Simulation:
     # --- diagnostics ------------------------------------------------------------------------
 
     def diagnostics(self) -> dict:
-        """Conserved quantities, energies, extremes and event counts of the current state."""
-        state, f, p = self.state, self._fields, self.params
+        """Conserved quantities, energies, extremes and event counts of the current state.
+
+        ``liquid_volume`` and ``surfactant_amount`` are the film's, ``droplet_volume`` and
+        ``droplet_surfactant_amount`` the droplets'; ``momentum`` and ``kinetic_energy`` are of
+        film and droplets together."""
+        state, f, p, drops = self.state, self._fields, self.params, self.droplets
         speed = np.sqrt((state.velocities**2).sum(axis=1))
         mass = p.density * state.volumes
+        drop_mass = p.density * drops.volumes
+        drop_speed = np.sqrt((drops.velocities**2).sum(axis=1))
         return {
             "time": self.time,
             "steps": self.steps,
@@ -737,8 +751,13 @@ class Simulation:
             "particle_count": state.count,
             "liquid_volume": float(state.volumes.sum()),
             "surfactant_amount": float(state.surfactant_amount.sum()),
-            "kinetic_energy": float(0.5 * np.sum(mass * speed**2)),
-            "momentum": (mass[:, None] * state.velocities).sum(axis=0),
+            "droplet_count": drops.count,
+            "droplet_volume": float(drops.volumes.sum()),
+            "droplet_surfactant_amount": float(drops.surfactant_amount.sum()),
+            "kinetic_energy": float(0.5 * np.sum(mass * speed**2)
+                                    + 0.5 * np.sum(drop_mass * drop_speed**2)),
+            "momentum": (mass[:, None] * state.velocities).sum(axis=0)
+            + (drop_mass[:, None] * drops.velocities).sum(axis=0),
             "max_speed": float(speed.max()),
             "gas_pressure_excess": [g.pressure_excess for g in self.gas],
             "gas_volume": [g.volume for g in self.gas],

@@ -6,6 +6,7 @@ from conftest import GAMMA0, PARAMS, THICKNESS, soap_bubble
 
 from lamella import PointSurface, sample
 from lamella.solver import Simulation
+from lamella.topology.params import TopologyParameters
 
 pytestmark = pytest.mark.slow
 
@@ -14,9 +15,9 @@ def free_flat_film(seed=11):
     """A jittered square film with no frame (its edge is free), random in-plane velocities and
     uneven surfactant: every term acts, nothing external.
 
-    A free edge is not physical yet (the edge tension that makes it retract comes with the
-    topology issue): the pair pressure pushes it outward. The test keeps the background
-    pressure at 0 and the run short, and checks what every step guarantees."""
+    The free edge retracts under its tension, sheds droplets and merges collapsed pairs: the
+    sums run over film and droplets, and the droplets feel no air (drag would be an external
+    force)."""
     state = sample.square(0.01, 2.5e-4, THICKNESS, seed=seed, jitter=0.2)
     state.flags[:] = 0
     state.rims = ()
@@ -29,27 +30,32 @@ def free_flat_film(seed=11):
 
 def test_free_flat_film_conserves_volume_surfactant_and_momentum():
     state = free_flat_film()
-    sim = Simulation(state, PARAMS.replace(surface_diffusivity=1e-4, background_pressure=0.0))
+    sim = Simulation(state, PARAMS.replace(surface_diffusivity=1e-4),
+                     topology=TopologyParameters(air_viscosity=0.0))
     mass = PARAMS.density * state.volumes
     start = sim.diagnostics()
-    momentum0 = (mass[:, None] * state.velocities).sum(axis=0)
+    momentum0 = start["momentum"]
     scale = float(np.sum(mass * np.linalg.norm(state.velocities, axis=1)))
     worst = 0.0
-    for _ in range(20):  # the free edge leaves after about 40 steps
+    for _ in range(20):  # the frameless film has retracted by a third of its width
         sim.step()
-        momentum = (mass[:, None] * sim.state.velocities).sum(axis=0)
-        worst = max(worst, float(np.abs(momentum - momentum0).max()) / scale)
+        worst = max(worst, float(np.abs(sim.diagnostics()["momentum"] - momentum0).max()) / scale)
     end = sim.diagnostics()
-    volume_error = abs(end["liquid_volume"] / start["liquid_volume"] - 1)
-    surfactant_error = abs(end["surfactant_amount"] / start["surfactant_amount"] - 1)
+    events = end["events"]
+    assert events["merged"] > 0 and events["film_to_droplet"] > 0  # transitions took place
+    volume_error = abs((end["liquid_volume"] + end["droplet_volume"])
+                       / start["liquid_volume"] - 1)
+    surfactant_error = abs((end["surfactant_amount"] + end["droplet_surfactant_amount"])
+                           / start["surfactant_amount"] - 1)
     advected = float(np.sum(sim.state.volumes * sim.state.thickness / sim._fields["thickness"]))
     advected_error = abs(advected / end["liquid_volume"] - 1)
-    moved = float(np.abs(sim.state.surfactant_amount - state.surfactant_amount).max()
+    moved = float(np.abs(np.sort(sim.state.surfactant_amount)[[0, -1]]
+                         - np.sort(state.surfactant_amount)[[0, -1]]).max()
                   / state.surfactant_amount.max())
     print(f"\nfree film, {end['steps']} steps: liquid volume {volume_error:.1e}, volume of the "
           f"advected thickness {advected_error:.1e}, surfactant {surfactant_error:.1e} (while "
           f"diffusion moved up to {moved:.1%} of a particle's amount), momentum {worst:.1e} of "
-          f"sum m|v| (band 1e-12)")
+          f"sum m|v| (band 1e-12); events {events}")
     assert volume_error < 1e-12
     assert advected_error < 1e-12
     assert surfactant_error < 1e-12

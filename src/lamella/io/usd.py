@@ -16,6 +16,12 @@ need not be the particles of the same frame (usually they are). It is double-sid
 particle frames were written is blocked at those earlier frames; a frame without a mesh shows
 the mesh of the nearest earlier frame that has one (USD holds samples).
 
+Optionally (``add_droplets``) the stage also holds the droplets (liquid that left the film), a
+second ``UsdGeom.Points`` at ``/film/droplets`` with time samples of ``points``, ``velocities``
+(m/s), ``widths`` (diameters 2 r, m), ``extent`` and vertex primvars (e.g. ``volume`` in m^3);
+its point count differs from the particles' and may be 0. A droplets prim created after
+particle frames were written is blocked at those earlier frames.
+
 The stage lives in memory; ``save`` rewrites the whole file atomically (a reader never sees a
 half-written file, and a crash leaves the last saved version).
 """
@@ -32,7 +38,8 @@ from pxr import Sdf, Tf, Usd, UsdGeom, Vt
 
 from lamella.io.atomic import atomic_path
 
-__all__ = ["PARTICLES_PATH", "SURFACE_PATH", "UsdPointsWriter", "read_usd_frames"]
+__all__ = ["DROPLETS_PATH", "PARTICLES_PATH", "SURFACE_PATH", "UsdPointsWriter",
+           "read_usd_frames"]
 
 PARTICLES_PATH = "/film/particles"
 """The prim path of the particles in every file lamella writes."""
@@ -40,9 +47,13 @@ PARTICLES_PATH = "/film/particles"
 SURFACE_PATH = "/film/surface"
 """The prim path of the film's triangle mesh (``UsdPointsWriter.add_mesh``)."""
 
+DROPLETS_PATH = "/film/droplets"
+"""The prim path of the droplets (``UsdPointsWriter.add_droplets``)."""
+
 _SUFFIXES = (".usdc", ".usd", ".usda")
 _RESERVED = ("points", "normals", "velocities", "widths")
 _MESH_RESERVED = ("points", "normals", "faceVertexCounts", "faceVertexIndices")
+_DROPLET_RESERVED = ("points", "velocities", "widths")
 
 # (numpy kind, components) -> (USD value type, Vt array class)
 _FLOAT_TYPES = {
@@ -104,6 +115,49 @@ def _vectors(name: str, value: object, count: int | None) -> np.ndarray:
     return np.ascontiguousarray(single)
 
 
+def _widths(value: object, count: int) -> np.ndarray:
+    """(count,) finite float32 diameters >= 0, else ValueError naming ``widths``."""
+    try:
+        width = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"widths: cannot be read as a float array ({exc})") from None
+    if width.shape != (count,):
+        raise ValueError(f"widths: expected shape ({count},), got {width.shape}")
+    width = width.astype(np.float32)
+    if not np.all(np.isfinite(width)) or np.any(width < 0.0):
+        raise ValueError("widths: must be finite and >= 0 (diameters in m)")
+    return width
+
+
+def _check_types(api: UsdGeom.PrimvarsAPI, values: list) -> None:
+    """ValueError if a primvar the file holds already has another type than this frame's."""
+    for name, type_name, _ in values:
+        primvar = api.GetPrimvar(name)
+        if primvar and primvar.GetTypeName() != type_name:
+            raise ValueError(
+                f"primvars[{name!r}]: the file holds it as {primvar.GetTypeName()}, "
+                f"this frame gives {type_name}"
+            )
+
+
+def _set_primvars(api: UsdGeom.PrimvarsAPI, values: list, time: Usd.TimeCode,
+                  earlier: list[float]) -> None:
+    """Author the primvars at ``time``; a new one is blocked at the ``earlier`` time codes (USD
+    would hold its first sample back to them), one not given is blocked at ``time``."""
+    given = set()
+    for name, type_name, value in values:
+        primvar = api.GetPrimvar(name)
+        if not primvar:
+            primvar = api.CreatePrimvar(name, type_name, UsdGeom.Tokens.vertex)
+            for t in earlier:
+                primvar.GetAttr().Set(Sdf.ValueBlock(), t)
+        primvar.Set(value, time)
+        given.add(name)
+    for primvar in api.GetPrimvars():
+        if primvar.GetPrimvarName() not in given and primvar.GetAttr().GetNumTimeSamples():
+            primvar.GetAttr().Set(Sdf.ValueBlock(), time)
+
+
 def _triangles(value: object, count: int) -> np.ndarray:
     """(T, 3) int32 vertex indices below ``count``, else ValueError naming ``triangles``."""
     try:
@@ -140,6 +194,8 @@ class UsdPointsWriter:
     Attributes:
         mesh: the ``UsdGeom.Mesh`` at ``SURFACE_PATH`` once ``add_mesh`` made it (or the file
             resumed had one), else None.
+        droplets: the ``UsdGeom.Points`` at ``DROPLETS_PATH`` once ``add_droplets`` made it (or
+            the file resumed had one), else None.
     """
 
     def __init__(
@@ -179,6 +235,10 @@ class UsdPointsWriter:
         self.mesh: UsdGeom.Mesh | None = (
             UsdGeom.Mesh(surface) if surface and surface.IsA(UsdGeom.Mesh) else None
         )
+        drops = self.stage.GetPrimAtPath(DROPLETS_PATH)
+        self.droplets: UsdGeom.Points | None = (
+            UsdGeom.Points(drops) if drops and drops.IsA(UsdGeom.Points) else None
+        )
 
     def add_frame(
         self,
@@ -212,23 +272,9 @@ class UsdPointsWriter:
         n = len(points)
         normal = _vectors("normals", normals, n)
         velocity = _vectors("velocities", velocities, n)
-        try:
-            width = np.asarray(widths, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"widths: cannot be read as a float array ({exc})") from None
-        if width.shape != (n,):
-            raise ValueError(f"widths: expected shape ({n},), got {width.shape}")
-        width = width.astype(np.float32)
-        if not np.all(np.isfinite(width)) or np.any(width < 0.0):
-            raise ValueError("widths: must be finite and >= 0 (diameters in m)")
+        width = _widths(widths, n)
         values = [self._primvar_value(name, array, n) for name, array in (primvars or {}).items()]
-        for name, type_name, _ in values:
-            primvar = self._primvars.GetPrimvar(name)
-            if primvar and primvar.GetTypeName() != type_name:
-                raise ValueError(
-                    f"primvars[{name!r}]: the file holds it as {primvar.GetTypeName()}, "
-                    f"this frame gives {type_name}"
-                )
+        _check_types(self._primvars, values)
         earlier = [t for t in self.points.GetPointsAttr().GetTimeSamples() if t != time.GetValue()]
 
         point_array = Vt.Vec3fArray.FromNumpy(points)
@@ -239,20 +285,7 @@ class UsdPointsWriter:
         self.points.CreateWidthsAttr().Set(width_array, time)
         extent = UsdGeom.Points.ComputeExtent(point_array, width_array)
         self.points.CreateExtentAttr().Set(extent, time)
-
-        given = set()
-        for name, type_name, value in values:
-            primvar = self._primvars.GetPrimvar(name)
-            if not primvar:
-                primvar = self._primvars.CreatePrimvar(name, type_name, UsdGeom.Tokens.vertex)
-                for t in earlier:  # USD would hold the first sample back to earlier frames
-                    primvar.GetAttr().Set(Sdf.ValueBlock(), t)
-            primvar.Set(value, time)
-            given.add(name)
-        for primvar in self._primvars.GetPrimvars():
-            if primvar.GetPrimvarName() not in given and primvar.GetAttr().GetNumTimeSamples():
-                primvar.GetAttr().Set(Sdf.ValueBlock(), time)
-
+        _set_primvars(self._primvars, values, time, earlier)
         self._extend_range(frame)
 
     def _extend_range(self, frame: int) -> None:
@@ -299,13 +332,7 @@ class UsdPointsWriter:
         mesh = self.mesh
         if mesh is not None:
             api = UsdGeom.PrimvarsAPI(mesh)
-            for name, type_name, _ in values:
-                primvar = api.GetPrimvar(name)
-                if primvar and primvar.GetTypeName() != type_name:
-                    raise ValueError(
-                        f"primvars[{name!r}]: the file holds it as {primvar.GetTypeName()}, "
-                        f"this frame gives {type_name}"
-                    )
+            _check_types(api, values)
             earlier = [t for t in mesh.GetPointsAttr().GetTimeSamples() if t != time.GetValue()]
         else:
             mesh = UsdGeom.Mesh.Define(self.stage, SURFACE_PATH)
@@ -332,19 +359,70 @@ class UsdPointsWriter:
             mesh.CreateNormalsAttr().Set(Vt.Vec3fArray.FromNumpy(normal), time)
         elif mesh.GetNormalsAttr().GetNumTimeSamples():
             mesh.GetNormalsAttr().Set(Sdf.ValueBlock(), time)
+        _set_primvars(api, values, time, earlier)
+        self._extend_range(frame)
 
-        given = set()
-        for name, type_name, value in values:
-            primvar = api.GetPrimvar(name)
-            if not primvar:
-                primvar = api.CreatePrimvar(name, type_name, UsdGeom.Tokens.vertex)
-                for t in earlier:
-                    primvar.GetAttr().Set(Sdf.ValueBlock(), t)
-            primvar.Set(value, time)
-            given.add(name)
-        for primvar in api.GetPrimvars():
-            if primvar.GetPrimvarName() not in given and primvar.GetAttr().GetNumTimeSamples():
-                primvar.GetAttr().Set(Sdf.ValueBlock(), time)
+    def add_droplets(
+        self,
+        frame: int,
+        positions: np.ndarray,
+        velocities: np.ndarray,
+        radii: np.ndarray,
+        primvars: dict[str, np.ndarray] | None = None,
+    ) -> None:
+        """Author the droplets at time code ``frame`` (``UsdGeom.Points`` at ``DROPLETS_PATH``,
+        created on first use; ``widths`` = 2 x ``radii``).
+
+        Args:
+            frame: the frame number (an int); an existing droplets frame is overwritten.
+            positions: (M, 3) droplet centres in m; M may be 0 (no droplets at this frame).
+            velocities: (M, 3) velocities in m/s.
+            radii: (M,) sphere radii in m, >= 0.
+            primvars: per-droplet arrays by name, each (M,) or (M, k) with k <= 4, typed as in
+                ``add_frame``; names must be USD identifiers and not one of points,
+                velocities, widths.
+
+        Raises:
+            ValueError: a shape, value, type or name is wrong (the message names it).
+        """
+        if not isinstance(frame, numbers.Integral) or isinstance(frame, bool):
+            raise ValueError(f"frame: must be an int, got {frame!r}")
+        time = Usd.TimeCode(float(frame))
+        points = _vectors("positions", positions, None)
+        m = len(points)
+        velocity = _vectors("velocities", velocities, m)
+        try:
+            radius = np.asarray(radii, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"radii: cannot be read as a float array ({exc})") from None
+        if radius.shape != (m,) or not np.all(np.isfinite(radius)) or np.any(radius < 0.0):
+            raise ValueError(f"radii: expected ({m},) finite values >= 0 m, got shape "
+                             f"{radius.shape}")
+        width = _widths(2.0 * radius, m)
+        values = [self._primvar_value(name, array, m, _DROPLET_RESERVED)
+                  for name, array in (primvars or {}).items()]
+        drops = self.droplets
+        if drops is not None:
+            _check_types(UsdGeom.PrimvarsAPI(drops), values)
+            earlier = [t for t in drops.GetPointsAttr().GetTimeSamples() if t != time.GetValue()]
+        else:
+            drops = UsdGeom.Points.Define(self.stage, DROPLETS_PATH)
+            drops.SetWidthsInterpolation(UsdGeom.Tokens.vertex)
+            earlier = [t for t in self.points.GetPointsAttr().GetTimeSamples()
+                       if t != time.GetValue()]
+            for t in earlier:  # USD would hold the first droplets back to the earlier frames
+                for attribute in (drops.CreatePointsAttr(), drops.CreateVelocitiesAttr(),
+                                  drops.CreateWidthsAttr(), drops.CreateExtentAttr()):
+                    attribute.Set(Sdf.ValueBlock(), t)
+            self.droplets = drops
+        point_array = Vt.Vec3fArray.FromNumpy(points)
+        width_array = Vt.FloatArray.FromNumpy(width)
+        drops.CreatePointsAttr().Set(point_array, time)
+        drops.CreateVelocitiesAttr().Set(Vt.Vec3fArray.FromNumpy(velocity), time)
+        drops.CreateWidthsAttr().Set(width_array, time)
+        extent = UsdGeom.Points.ComputeExtent(point_array, width_array)
+        drops.CreateExtentAttr().Set(extent, time)
+        _set_primvars(UsdGeom.PrimvarsAPI(drops), values, time, earlier)
         self._extend_range(frame)
 
     def mesh_frames(self) -> list[int]:

@@ -16,6 +16,11 @@ or float rather than a list or an array of one.
 
 ``read_vtp``, ``read_vtp_polys`` and ``read_pvd`` read exactly these files back (for resuming
 and ``lamella info``); they are not general VTK readers.
+
+``write_droplets_vtp`` and ``read_droplets_vtp`` write and read a run folder's droplet files
+(``frames/droplets_NNNNN.vtp``): one point and vertex cell per droplet at its centre (m), with
+the point data ``radius`` (m), ``velocity`` (m/s), ``volume`` (m^3) and ``surfactant_amount``
+(mol), and the field ``time`` (s); a file may hold 0 droplets.
 """
 
 from __future__ import annotations
@@ -35,7 +40,8 @@ import numpy as np
 
 from lamella.io.atomic import atomic_write_bytes
 
-__all__ = ["FieldValue", "read_pvd", "read_vtp", "read_vtp_polys", "write_pvd", "write_vtp"]
+__all__ = ["FieldValue", "read_droplets_vtp", "read_pvd", "read_vtp", "read_vtp_polys",
+           "write_droplets_vtp", "write_pvd", "write_vtp"]
 
 FieldValue = str | int | float | list[str] | np.ndarray
 """A field-data value as ``read_vtp`` returns it."""
@@ -258,6 +264,46 @@ def write_vtp(
         "",
     ]
     atomic_write_bytes(path, "\n".join(lines).encode("utf-8"))
+
+
+def write_droplets_vtp(
+    path: str | os.PathLike[str],
+    positions: np.ndarray,
+    radii: np.ndarray,
+    velocities: np.ndarray,
+    volumes: np.ndarray,
+    surfactant_amount: np.ndarray,
+    time: float,
+) -> None:
+    """Write one frame's droplets as a ``.vtp`` file, atomically (see the module docstring).
+
+    Args:
+        path: the file (replaced atomically if it exists).
+        positions: (M, 3) droplet centres, m; M may be 0.
+        radii: (M,) sphere radii, m; velocities: (M, 3), m/s; volumes: (M,), m^3;
+            surfactant_amount: (M,), mol.
+        time: the frame's time, s.
+
+    Raises:
+        ValueError: a shape or value is wrong (the message names the array).
+        OSError: the file cannot be written.
+    """
+    write_vtp(path, positions, {"radius": radii, "velocity": velocities, "volume": volumes,
+                                "surfactant_amount": surfactant_amount}, {"time": float(time)})
+
+
+def read_droplets_vtp(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:
+    """The droplet centres (M, 3) and radii (M,), m, of a file written by
+    ``write_droplets_vtp``.
+
+    Raises:
+        ValueError: the file is not such a file, is damaged or has no ``radius`` point data.
+        OSError: the file cannot be opened.
+    """
+    centres, point_data, _ = read_vtp(path)
+    if "radius" not in point_data:
+        raise ValueError(f"{path}: no 'radius' point data (not a droplets file)")
+    return centres, np.asarray(point_data["radius"], dtype=np.float64).reshape(-1)
 
 
 def write_pvd(

@@ -2,9 +2,11 @@
 
 Lamella's own Python prepares the geometry: per frame the film mesh (``film_mesh``, support
 radius 3 sqrt(median particle area), m) with the per-vertex thickness in nm and the normals,
-written as ``.npz`` files with a JSON job into a temporary folder; then ONE Blender process
-(``find_blender``) runs ``blender_scene.py`` on the job and renders every frame (see that file
-for the scene: material, studio light, colour management). Blender is optional and lives
+and the frame's droplets where the run has them (``frames/droplets_NNNNN.vtp``: centres and
+radii, m; rendered as water spheres), written as ``.npz`` files with a JSON job into a
+temporary folder; then ONE Blender process (``find_blender``) runs ``blender_scene.py`` on the
+job and renders every frame (see that file for the scene: material, studio light, colour
+management). Blender is optional and lives
 outside lamella's environment: ``make blender-env`` installs the ``bpy`` module into its own
 virtual environment ``.venv-blender`` (bpy pins its own numpy).
 
@@ -28,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from lamella.io.vtk import read_vtp
-from lamella.render.frames import RenderError, run_camera, run_frames
+from lamella.render.frames import RenderError, frame_droplets, run_camera, run_frames
 from lamella.render.interference import DEFAULT_EXPOSURE
 from lamella.render.preview import Camera
 
@@ -250,7 +252,9 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
         environment, backdrop, exposure, denoise, timeout: as in ``render_meshes``.
 
     The film mesh of each frame is ``film_mesh(positions, normals, 3 sqrt(median area))``;
-    the thickness is the frames' ``thickness_nm`` (else ``thickness`` in m times 1e9).
+    the thickness is the frames' ``thickness_nm`` (else ``thickness`` in m times 1e9). A
+    frame's droplets (``frames/droplets_NNNNN.vtp``, where present) are drawn as spheres of
+    their radii in a clear water material.
 
     Raises:
         RenderError: no Blender (with how to install it), a missing run or frame, a frame
@@ -306,8 +310,12 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
             centre = positions.mean(axis=0)
             distance = float(np.linalg.norm(np.subtract(shot.position, centre))) + size_m
             png = work / f"frame_{k:05d}.png"
-            jobs.append({"mesh": str(mesh), "output": str(png),
-                         "camera": _camera_entry(shot, distance)})
+            job = {"mesh": str(mesh), "output": str(png), "camera": _camera_entry(shot, distance)}
+            droplets = frame_droplets(entries[k][1])
+            if droplets is not None and len(droplets[0]):
+                job["droplets"] = str(work / f"droplets_{k:05d}.npz")
+                np.savez(job["droplets"], centres=droplets[0], radii=droplets[1])
+            jobs.append(job)
             pairs.append((png, out / png.name))
         _run_job(work, jobs, size, samples, work / "scene.blend", environment, backdrop,
                  exposure, denoise, timeout)

@@ -12,6 +12,7 @@ Only bpy, numpy, json, sys and pathlib are used: lamella is not importable here.
      "thin_film_ior": 1.33, "threads": 0 (0: all cores),
      "environment": {"kind": "studio" | "uniform", "backdrop": 0.002},
      "frames": [{"mesh": "frame.npz", "output": "frame.png",
+                 "droplets": "droplets.npz" (optional),
                  "camera": {"matrix": 4x4 camera-to-world (Blender camera: looks along local -Z,
                             local +Y up), "fov_deg": vertical field of view (deg),
                             "clip": [near, far] (m)}}],
@@ -19,14 +20,19 @@ Only bpy, numpy, json, sys and pathlib are used: lamella is not importable here.
 
 Each ``.npz`` holds ``points`` (N, 3) m, ``triangles`` (T, 3) vertex indices, ``thickness_nm``
 (N,) and optionally ``normals`` (N, 3) unit vectors (set as custom normals: smooth shading).
+A frame's optional droplets ``.npz`` holds ``centres`` (M, 3) m and ``radii`` (M,) m.
 
-The scene (rebuilt per frame: one mesh object named "film"):
+The scene (rebuilt per frame: one mesh object named "film", and one named "droplets" where the
+frame has droplets):
 
 * Material "soap film": Principled BSDF, Base Color white, Metallic 0, Roughness 0, IOR 1.0,
   Transmission Weight 1.0 (a free film: air on both sides, so without the film there is no
   interface at all), Thin Film Thickness from an Attribute node reading the point attribute
   ``thickness_nm``, Thin Film IOR ``thin_film_ior``. A water film is non-absorbing: its
   reflectance R and transmittance T add to 1 at every wavelength.
+* Droplets: every droplet a smooth-shaded UV sphere (8 rings x 12 segments) of its radius at
+  its centre, all in one mesh, with the material "water drop": Principled BSDF, Base Color
+  white, Roughness 0, IOR 1.33, Transmission Weight 1.0 (clear water, glass-like).
 * World: because R + T = 1, a film in a UNIFORM environment shows R of the light in front plus
   T of the identical light behind it: plain white, no colours (``kind: "uniform"``, strength 1,
   kept for checks). The default ``kind: "studio"`` is the soap-film photographer's set-up: a
@@ -219,14 +225,49 @@ def place_camera(camera, view: dict) -> np.ndarray:
     return toward / np.linalg.norm(toward)
 
 
-def make_mesh(scene, material, path: Path):
-    """The film object of one frame from its ``.npz`` (see the module docstring)."""
-    with np.load(path) as data:
-        points = np.asarray(data["points"], dtype=np.float32).reshape(-1, 3)
-        triangles = np.asarray(data["triangles"], dtype=np.int32).reshape(-1, 3)
-        thickness = np.asarray(data["thickness_nm"], dtype=np.float32).reshape(-1)
-        normals = data["normals"] if "normals" in data.files else None
-    mesh = bpy.data.meshes.new("film")
+def make_droplet_material():
+    """The droplets' material: clear water (fully transmissive, IOR 1.33, smooth)."""
+    material = bpy.data.materials.new("water drop")
+    tree = node_tree(material)
+    nodes, links = tree.nodes, tree.links
+    nodes.clear()
+    bsdf = nodes.new("ShaderNodeBsdfPrincipled")
+    bsdf.inputs["Base Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    bsdf.inputs["Metallic"].default_value = 0.0
+    bsdf.inputs["Roughness"].default_value = 0.0
+    bsdf.inputs["IOR"].default_value = 1.33
+    bsdf.inputs["Transmission Weight"].default_value = 1.0
+    output = nodes.new("ShaderNodeOutputMaterial")
+    output.location = (300, 0)
+    links.new(bsdf.outputs["BSDF"], output.inputs["Surface"])
+    return material
+
+
+def unit_sphere(rings: int = 8, segments: int = 12) -> tuple[np.ndarray, np.ndarray]:
+    """A UV sphere of radius 1: vertices (V, 3) and outward (counter-clockwise) triangles."""
+    theta = np.pi * np.arange(1, rings) / rings
+    phi = 2.0 * np.pi * np.arange(segments) / segments
+    ring = np.stack([np.outer(np.sin(theta), np.cos(phi)), np.outer(np.sin(theta), np.sin(phi)),
+                     np.repeat(np.cos(theta)[:, None], segments, axis=1)], axis=-1)
+    vertices = np.vstack([[0.0, 0.0, 1.0], ring.reshape(-1, 3), [0.0, 0.0, -1.0]])
+    south = len(vertices) - 1
+
+    def at(r, k):
+        return 1 + r * segments + k % segments
+
+    faces = []
+    for k in range(segments):
+        faces += [(0, at(0, k), at(0, k + 1)), (at(rings - 2, k), south, at(rings - 2, k + 1))]
+        for r in range(rings - 2):
+            a, b, c, d = at(r, k), at(r + 1, k), at(r + 1, k + 1), at(r, k + 1)
+            faces += [(a, b, c), (a, c, d)]
+    return vertices, np.array(faces, dtype=np.int64)
+
+
+def new_mesh(name: str, points: np.ndarray, triangles: np.ndarray, source: Path):
+    """A mesh datablock of these vertices (m) and triangles (invalid faces removed) read from
+    ``source``."""
+    mesh = bpy.data.meshes.new(name)
     mesh.vertices.add(len(points))
     mesh.vertices.foreach_set("co", points.ravel())
     mesh.loops.add(3 * len(triangles))
@@ -235,7 +276,38 @@ def make_mesh(scene, material, path: Path):
     mesh.polygons.foreach_set("loop_start", np.arange(0, 3 * len(triangles), 3, dtype=np.int32))
     mesh.update()
     if mesh.validate(verbose=False):
-        print(f"blender_scene.py: {path.name}: invalid faces were removed", file=sys.stderr)
+        print(f"blender_scene.py: {source.name}: invalid faces were removed", file=sys.stderr)
+    return mesh
+
+
+def make_droplets(scene, material, path: Path):
+    """The droplets object of one frame from its ``.npz``: one sphere per droplet; None if the
+    file holds no droplets."""
+    with np.load(path) as data:
+        centres = np.asarray(data["centres"], dtype=np.float64).reshape(-1, 3)
+        radii = np.asarray(data["radii"], dtype=np.float64).reshape(-1)
+    if len(centres) == 0:
+        return None
+    vertices, faces = unit_sphere()
+    points = centres[:, None, :] + radii[:, None, None] * vertices[None]
+    triangles = faces[None] + len(vertices) * np.arange(len(centres))[:, None, None]
+    mesh = new_mesh("droplets", points.reshape(-1, 3).astype(np.float32),
+                    triangles.reshape(-1, 3).astype(np.int32), path)
+    mesh.shade_smooth()
+    mesh.materials.append(material)
+    droplets = bpy.data.objects.new("droplets", mesh)
+    scene.collection.objects.link(droplets)
+    return droplets
+
+
+def make_mesh(scene, material, path: Path):
+    """The film object of one frame from its ``.npz`` (see the module docstring)."""
+    with np.load(path) as data:
+        points = np.asarray(data["points"], dtype=np.float32).reshape(-1, 3)
+        triangles = np.asarray(data["triangles"], dtype=np.int32).reshape(-1, 3)
+        thickness = np.asarray(data["thickness_nm"], dtype=np.float32).reshape(-1)
+        normals = data["normals"] if "normals" in data.files else None
+    mesh = new_mesh("film", points, triangles, path)
     attribute = mesh.attributes.new("thickness_nm", "FLOAT", "POINT")
     if len(mesh.vertices) == len(thickness):
         attribute.data.foreach_set("value", thickness)
@@ -251,7 +323,7 @@ def make_mesh(scene, material, path: Path):
 
 
 def remove(film) -> None:
-    """Delete a frame's film object and its mesh."""
+    """Delete a frame's film (or droplets) object and its mesh."""
     mesh = film.data
     bpy.data.objects.remove(film, do_unlink=True)
     bpy.data.meshes.remove(mesh, do_unlink=True)
@@ -264,11 +336,15 @@ def main(argv: list[str]) -> None:
     material = make_material(float(job.get("thin_film_ior", 1.33)))
     light = make_world(job.get("environment", {}))
     camera = make_camera(scene)
-    film = None
+    water = make_droplet_material()
+    film = droplets = None
     for entry in job["frames"]:
-        if film is not None:
-            remove(film)
+        for old in (film, droplets):
+            if old is not None:
+                remove(old)
         film = make_mesh(scene, material, Path(entry["mesh"]))
+        droplets = (make_droplets(scene, water, Path(entry["droplets"]))
+                    if entry.get("droplets") else None)
         toward = place_camera(camera, entry["camera"])
         if light is not None:
             light.inputs[1].default_value = [float(v) for v in toward]

@@ -1,4 +1,6 @@
-"""``lamella render RUN_DIR``: preview images (and a video) of a run folder's frames."""
+"""``lamella render RUN_DIR``: preview images (and a video) of a run folder's frames, with the
+droplets of each frame (``frames/droplets_NNNNN.vtp`` beside ``frame_NNNNN.vtp``) where the run
+has them (older runs have none)."""
 
 from __future__ import annotations
 
@@ -11,10 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from lamella.io.atomic import atomic_path
-from lamella.io.vtk import read_pvd, read_vtp
+from lamella.io.vtk import read_droplets_vtp, read_pvd, read_vtp
 from lamella.render.preview import AMBIENT, Camera, colorize, render_splats, view_angles
 
-__all__ = ["RenderError", "interference_colors", "render_run"]
+__all__ = ["RenderError", "frame_droplets", "interference_colors", "render_run"]
 
 LUT_ANGLES = 24  # view-angle samples of the interference colour table, 0 to 89 degrees
 LUT_STEP = 2e-9  # thickness step of the table, m
@@ -70,6 +72,20 @@ def run_frames(run_dir: Path) -> list[tuple[float, Path]]:
     if not entries:
         raise RenderError(f"{run_dir}: the run folder has no frames")
     return entries
+
+
+def frame_droplets(frame_path: Path) -> tuple[np.ndarray, np.ndarray] | None:
+    """The droplets of the frame at ``frame_path`` (``.../frame_NNNNN.vtp``): centres (M, 3) and
+    radii (M,) in m from ``droplets_NNNNN.vtp`` beside it, or None if there is no such file (a
+    run written before droplets). RenderError if the file is not a droplets file."""
+    path = Path(frame_path)
+    drops = path.with_name(path.name.replace("frame_", "droplets_", 1))
+    if drops == path or not drops.is_file():
+        return None
+    try:
+        return read_droplets_vtp(drops)
+    except ValueError as exc:
+        raise RenderError(str(exc)) from None
 
 
 def select_frames(entries: list, frames: str | None) -> list[int]:
@@ -180,7 +196,7 @@ def render_run(run_dir: str | Path, frames: str | None = None, *, camera: str | 
             shown = np.linalg.norm(column, axis=1) if column.shape[1] > 1 else column[:, 0]
             rgb, _, _ = colorize(shown, lo, hi)
         image, hits = render_splats(positions, normals, areas, np.clip(rgb, 0, 1), view, width,
-                                    height)
+                                    height, droplets=frame_droplets(entries[k][1]))
         if hits == 0:
             raise RenderError(f"frame {k}: the camera sees no particle (camera at "
                               f"{view.position} looking at {view.target})")

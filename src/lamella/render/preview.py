@@ -5,6 +5,12 @@ Each particle is a disk of radius ``splat_scale * sqrt(A_i)`` (m) in its tangent
 pixel of its screen bounding box casts its camera ray against the disk's plane and keeps the
 nearest hit (a z-buffer). The interference colour is the light a soap film reflects: the film
 shows its colours against a dark background, as in a photograph.
+
+Droplets (optional) are drawn after the splats as shaded spheres of a neutral water-like
+light blue-grey (``DROPLET_COLOR``; Lambert plus a highlight, light from the camera's upper
+left), depth-tested against the splats: each is a screen-space sphere impostor of its
+projected radius, at least ``MIN_DROPLET_PIXELS`` wide so that the smallest drops (tens of um,
+far below a pixel) stay visible.
 """
 
 from __future__ import annotations
@@ -15,11 +21,14 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-__all__ = ["Camera", "colorize", "render_splats"]
+__all__ = ["DROPLET_COLOR", "Camera", "colorize", "render_splats"]
 
 SPLAT_SCALE = 0.8  # splat radius per sqrt(particle area): covers a jittered lattice
 BACKGROUND = (0.02, 0.025, 0.035)  # linear-ish dark blue-grey
 AMBIENT = 0.04  # added to every splat so that a black (very thin) film is still seen
+DROPLET_COLOR = (0.62, 0.72, 0.80)  # sRGB, a neutral water-like light blue-grey
+MIN_DROPLET_PIXELS = 2.0  # smallest drawn droplet diameter, pixels
+_DROPLET_LIGHT = (-0.40, 0.55, 0.73)  # camera frame (right, up, towards the camera), unit
 VIRIDIS = np.array([  # matplotlib's viridis at 9 stops (CC0), for colouring by an attribute
     [0.267, 0.005, 0.329], [0.279, 0.175, 0.483], [0.230, 0.322, 0.546],
     [0.173, 0.449, 0.558], [0.128, 0.567, 0.551], [0.157, 0.684, 0.502],
@@ -121,6 +130,50 @@ def _raster(positions, normals, radii, colors, eye, right, up, forward, focal, w
                 hits[0] += 1
 
 
+@njit(cache=True)
+def _raster_spheres(centres, radii, color, light, eye, right, up, forward, focal, min_pixels,
+                    width, height, image, depth, hits):
+    cx = 0.5 * width
+    cy = 0.5 * height
+    hx, hy, hz = light[0], light[1], light[2] + 1.0  # half vector of light and view
+    hn = math.sqrt(hx * hx + hy * hy + hz * hz)
+    hx, hy, hz = hx / hn, hy / hn, hz / hn
+    for i in range(centres.shape[0]):
+        dx = centres[i, 0] - eye[0]
+        dy = centres[i, 1] - eye[1]
+        dz = centres[i, 2] - eye[2]
+        z = dx * forward[0] + dy * forward[1] + dz * forward[2]
+        if z <= radii[i]:
+            continue
+        x = dx * right[0] + dy * right[1] + dz * right[2]
+        y = dx * up[0] + dy * up[1] + dz * up[2]
+        u0 = cx + focal * x / z
+        v0 = cy - focal * y / z
+        reach = max(focal * radii[i] / z, 0.5 * min_pixels)  # radius on screen, pixels
+        umin = max(0, math.floor(u0 - reach))
+        umax = min(width - 1, math.floor(u0 + reach))
+        vmin = max(0, math.floor(v0 - reach))
+        vmax = min(height - 1, math.floor(v0 + reach))
+        for v in range(vmin, vmax + 1):
+            for u in range(umin, umax + 1):
+                a = (u + 0.5 - u0) / reach
+                b = -(v + 0.5 - v0) / reach
+                s = a * a + b * b
+                if s > 1.0:
+                    continue
+                c = math.sqrt(1.0 - s)  # the sphere's normal (a, b, c) in the camera frame
+                t = z - radii[i] * c
+                if t <= 0.0 or t >= depth[v, u]:
+                    continue
+                diffuse = max(0.0, a * light[0] + b * light[1] + c * light[2])
+                highlight = max(0.0, a * hx + b * hy + c * hz) ** 40
+                shade = 0.35 + 0.65 * diffuse
+                depth[v, u] = t
+                for k in range(3):
+                    image[v, u, k] = min(1.0, color[k] * shade + 0.6 * highlight)
+                hits[0] += 1
+
+
 def view_angles(positions: np.ndarray, normals: np.ndarray, camera: Camera) -> np.ndarray:
     """The angle between each splat's normal and its line of sight, rad, in [0, pi/2]."""
     eye = np.asarray(camera.position, dtype=np.float64)
@@ -145,13 +198,16 @@ def colorize(values: np.ndarray, lo: float | None = None, hi: float | None = Non
 
 def render_splats(positions: np.ndarray, normals: np.ndarray, areas: np.ndarray,
                   colors: np.ndarray, camera: Camera, width: int = 960, height: int = 540,
-                  splat_scale: float = SPLAT_SCALE) -> tuple[np.ndarray, int]:
-    """An sRGB image (height, width, 3) in [0, 1] of the splats, and the number of pixels they
-    cover (0: the camera sees nothing).
+                  splat_scale: float = SPLAT_SCALE, droplets: tuple[np.ndarray, np.ndarray]
+                  | None = None) -> tuple[np.ndarray, int]:
+    """An sRGB image (height, width, 3) in [0, 1] of the splats (and droplets), and the number
+    of pixels they cover (0: the camera sees nothing).
 
     Args:
         positions (N, 3), m; normals (N, 3); areas (N,), m^2 (splat radius splat_scale
-        sqrt(A)); colors (N, 3) sRGB in [0, 1]; camera; width, height in pixels.
+        sqrt(A)); colors (N, 3) sRGB in [0, 1]; camera; width, height in pixels; droplets:
+        None, or (centres (M, 3) in m, radii (M,) in m) of spheres drawn in ``DROPLET_COLOR``,
+        at least ``MIN_DROPLET_PIXELS`` wide, hidden where a splat is nearer.
     """
     if width < 1 or height < 1:
         raise ValueError(f"size: {width}x{height}; allowed: at least 1x1 pixels")
@@ -166,4 +222,10 @@ def render_splats(positions: np.ndarray, normals: np.ndarray, areas: np.ndarray,
             np.ascontiguousarray(normals, dtype=np.float64), radii,
             np.ascontiguousarray(colors, dtype=np.float64), eye, right, up, forward, focal,
             width, height, image, depth, hits)
+    if droplets is not None and len(droplets[0]):
+        centres, drop_radii = droplets
+        _raster_spheres(np.ascontiguousarray(centres, dtype=np.float64).reshape(-1, 3),
+                        np.ascontiguousarray(drop_radii, dtype=np.float64).reshape(-1),
+                        np.array(DROPLET_COLOR), np.array(_DROPLET_LIGHT), eye, right, up,
+                        forward, focal, MIN_DROPLET_PIXELS, width, height, image, depth, hits)
     return np.clip(image, 0.0, 1.0), int(hits[0])

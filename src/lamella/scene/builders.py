@@ -1,6 +1,10 @@
 """From a validated ``Scene`` to a ready ``Simulation``: sample the geometry, perturb it, place
-it, give it liquid and surfactant, and translate the tables into ``FilmParameters`` and
-``Boundaries``."""
+it, give it liquid and surfactant, and translate the tables into ``FilmParameters``,
+``Boundaries``, ``TopologyParameters`` and ``Rupture`` events.
+
+``scene_problems`` holds the checks that need more than one table (or the particles): the loader
+runs them with the file's name (``lamella validate`` and ``lamella run`` report them), and
+``build_simulation`` raises them as a ``SceneError``."""
 
 from __future__ import annotations
 
@@ -24,12 +28,15 @@ from lamella.params import FilmParameters
 from lamella.physics.air import bubble_added_mass
 from lamella.physics.external import Poke
 from lamella.physics.surfactant import EquationOfState, elasticity, surface_tension
+from lamella.scene.load import SceneError
 from lamella.scene.schema import Scene
 from lamella.solver import Boundaries, Simulation, Wire
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import PointSurface
+from lamella.topology.params import Rupture, TopologyParameters
 
-__all__ = ["build_parameters", "build_simulation", "build_state"]
+__all__ = ["build_parameters", "build_ruptures", "build_simulation", "build_state",
+           "build_topology", "scene_problems"]
 
 
 def _sampled(scene: Scene) -> FilmState:
@@ -186,14 +193,81 @@ def _boundaries(scene: Scene, state: FilmState) -> Boundaries:
     return Boundaries(wires=tuple(wires), obstacles=tuple(obstacles), forces=pokes)
 
 
+def build_topology(scene: Scene) -> TopologyParameters:
+    """TopologyParameters from the [topology] table (its keys are the dataclass's fields)."""
+    return TopologyParameters(**scene.topology.model_dump())
+
+
+def build_ruptures(scene: Scene) -> tuple[Rupture, ...]:
+    """The Rupture events of [[events.ruptures]], in file order."""
+    return tuple(Rupture(r.time, r.center, r.radius) for r in scene.events.ruptures)
+
+
+def scene_problems(scene: Scene, state: FilmState | None = None) -> list[str]:
+    """What makes ``scene`` unusable beyond its tables' own checks, one ``key: message`` line
+    each (empty if nothing): the topology against the film and the ruptures against the film
+    and the scene's duration. ``state``: the scene's particles at t = 0 (default: built, only
+    if there are ruptures to place on the film)."""
+    problems = []
+    try:
+        build_topology(scene)
+    except ValueError as exc:  # a bound the schema does not mirror
+        problems.append(f"topology.{exc}")
+    film, critical = scene.film, scene.topology.critical_thickness
+    thinnest_key, thinnest = "film.thickness", film.thickness
+    if film.upper_thickness is not None and film.upper_thickness < thinnest:
+        thinnest_key, thinnest = "film.upper_thickness", film.upper_thickness
+    if critical >= thinnest:
+        problems.append(f"topology.critical_thickness: {critical!r} m is not below the film's "
+                        f"thickness {thinnest!r} m ({thinnest_key}): the whole film would "
+                        "rupture at once")
+    end = scene.output.frames * scene.output.frame_time
+    placed = []  # the ruptures to place on the film
+    for k, spec in enumerate(scene.events.ruptures):
+        key = f"events.ruptures.{k}"
+        try:
+            Rupture(spec.time, spec.center, spec.radius)
+        except ValueError as exc:  # a bound the schema does not mirror
+            problems.append(f"{key}.{exc}")
+            continue
+        if spec.time > end * (1.0 + 1e-12):
+            problems.append(f"{key}.time: {spec.time!r} s never happens: the scene ends at "
+                            f"{end:.6g} s (output.frames x output.frame_time)")
+        placed.append((key, spec))
+    if not placed:
+        return problems
+    if state is None:
+        try:
+            state = build_state(scene)
+        except ValueError:  # a geometry that cannot be sampled: build_simulation says why
+            return problems
+    free = ~(state.has_flag(ParticleFlag.RIM) | state.has_flag(ParticleFlag.FIXED))
+    film_positions = state.positions[free]
+    for key, spec in placed:
+        offsets = film_positions - np.asarray(spec.center)
+        distance = float(np.sqrt(np.min(np.einsum("ij,ij->i", offsets, offsets)))
+                         ) if len(offsets) else math.inf
+        if distance > spec.radius:
+            problems.append(f"{key}.center: {list(spec.center)!r} m is outside the film: the "
+                            f"nearest free film particle is {distance:.4g} m away, more than "
+                            f"the radius {spec.radius!r} m")
+    return problems
+
+
 def build_simulation(scene: Scene) -> Simulation:
-    """The Simulation of ``scene`` at t = 0 (after the scene's relaxation run, if any)."""
+    """The Simulation of ``scene`` at t = 0 (after the scene's relaxation run, if any).
+
+    Raises SceneError (``key: message`` lines) if ``scene_problems`` finds any."""
     state = build_state(scene)
+    problems = scene_problems(scene, state)
+    if problems:
+        raise SceneError("\n".join(problems))
     sim = Simulation(
         state, build_parameters(scene), _boundaries(scene, state),
         enclosed="all" if scene.gas.enclosed else (),
         outside_pressure=scene.gas.outside_pressure, adiabatic_index=scene.gas.adiabatic_index,
         gas_reference=scene.gas.reference_point, seed=scene.geometry.seed,
+        topology=build_topology(scene), ruptures=build_ruptures(scene),
     )
     if scene.solver.relax_time > 0.0:
         sim.relax(scene.solver.relax_time, scene.solver.relax_damping_time)

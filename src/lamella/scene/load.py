@@ -106,12 +106,20 @@ def _describe(error: dict, source: str) -> str:
 
 
 def validate(raw: Mapping, source: str) -> Scene:
-    """A Scene from a parsed TOML document; SceneError listing every problem otherwise."""
+    """A Scene from a parsed TOML document; SceneError listing every problem otherwise (the
+    tables' own checks, then those across tables and against the particles:
+    ``lamella.scene.builders.scene_problems``)."""
     try:
-        return Scene.model_validate(raw)
+        scene = Scene.model_validate(raw)
     except ValidationError as exc:
         lines = [_describe(e, source) for e in exc.errors()]
         raise SceneError("\n".join(lines)) from None
+    from lamella.scene.builders import scene_problems  # builders imports this module
+
+    problems = scene_problems(scene)
+    if problems:
+        raise SceneError("\n".join(f"{source}: {line}" for line in problems))
+    return scene
 
 
 def load_scene(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None) -> Scene:

@@ -11,6 +11,8 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from lamella.topology.params import TopologyParameters
+
 __all__ = ["SCHEMA_VERSION", "Scene"]
 
 SCHEMA_VERSION = 1
@@ -19,6 +21,10 @@ Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Vector = tuple[Finite, Finite, Finite]
+AboveOne = Annotated[float, Field(gt=1, allow_inf_nan=False)]
+Count = Annotated[int, Field(ge=1)]
+
+_TOPOLOGY = TopologyParameters()  # the defaults of [topology], defined once in the dataclass
 
 
 class Table(BaseModel):
@@ -201,6 +207,24 @@ class Forces(Table):
                               "space.")
 
 
+class RuptureSpec(Table):
+    """A hole opened at a given time."""
+
+    time: NonNegative = Field(description="When, s (before the scene's end, output.frames x "
+                              "output.frame_time).")
+    center: Vector = Field(description="Where, m (world frame): every free film particle "
+                           "within radius of it ruptures (its liquid becomes a droplet).")
+    radius: Positive = Field(description="Radius of the hole, m (at least one free film "
+                             "particle must lie within it).")
+
+
+class Events(Table):
+    """Scene events."""
+
+    ruptures: list[RuptureSpec] = Field(default_factory=list, description="Holes opened at "
+                                        "given times.")
+
+
 class Solver(Table):
     """Numerical parameters (each named, each documented in docs/design/dynamics.md)."""
 
@@ -221,6 +245,51 @@ class Solver(Table):
     max_speed: Positive = Field(100.0, description="Faster is a failure, m/s.")
     relax_time: NonNegative = Field(0.0, description="Damped settling run before t = 0, s.")
     relax_damping_time: Positive = Field(2e-3, description="Its velocity decay time, s.")
+
+
+class Topology(Table):
+    """Topology changes: rupture, film <-> droplet transitions and resampling.
+
+    The keys and defaults of ``lamella.topology.params.TopologyParameters``, one to one."""
+
+    enabled: bool = Field(_TOPOLOGY.enabled, description="Change topology at all (false: the "
+                          "film keeps its particles; free edges still feel their tension).")
+    critical_thickness: Positive = Field(
+        _TOPOLOGY.critical_thickness, description="A free film particle thinner than this "
+        "ruptures (its liquid becomes a droplet and a hole opens), m (black films are 5-30 nm "
+        "thick; below film.thickness).")
+    air_density: NonNegative = Field(_TOPOLOGY.air_density, description="Air around the "
+                                     "droplets, for their drag, kg/m^3.")
+    air_viscosity: NonNegative = Field(_TOPOLOGY.air_viscosity, description="Air's dynamic "
+                                       "viscosity, for the droplets' drag, Pa s.")
+    shock_viscosity: NonNegative = Field(
+        _TOPOLOGY.shock_viscosity, description="Alpha of the Monaghan artificial viscosity on "
+        "approaching pairs in the free-edge band (the retracting rim is a shock), "
+        "dimensionless.")
+    rim_thickness_ratio: AboveOne = Field(
+        _TOPOLOGY.rim_thickness_ratio, description="An edge particle thicker than this x the "
+        "film's median thickness sheds its liquid as a droplet, dimensionless.")
+    min_neighbors: Count = Field(
+        _TOPOLOGY.min_neighbors, description="A free particle with fewer film neighbours has "
+        "left the film and becomes a droplet, particles.")
+    curvature_limit: Positive = Field(
+        _TOPOLOGY.curvature_limit, description="A particle whose largest principal curvature x "
+        "support radius exceeds this (a pinching neck) becomes a droplet, dimensionless.")
+    split_factor: AboveOne = Field(
+        _TOPOLOGY.split_factor, description="A free particle whose spacing sqrt(A) exceeds "
+        "this x the target spacing is split in two, dimensionless.")
+    merge_factor: Annotated[float, Field(gt=0, lt=1)] = Field(
+        _TOPOLOGY.merge_factor, description="Free particles closer than this x the target "
+        "spacing merge, dimensionless.")
+    resample_every: Count = Field(_TOPOLOGY.resample_every, description="Resample every this "
+                                  "many steps.")
+    max_particles: Count | None = Field(
+        _TOPOLOGY.max_particles, description="The particle budget, particles: resampling "
+        "beyond it stops the run with a message (default: 4 x the initial count).")
+    droplet_capture: NonNegative = Field(
+        _TOPOLOGY.droplet_capture, description="A droplet merges back into the film when its "
+        "centre is closer to a film particle (with a full neighbourhood) than its radius plus "
+        "this x the spacing, dimensionless.")
 
 
 class Output(Table):
@@ -260,6 +329,8 @@ class Scene(Table):
     air: Air = Field(default_factory=Air)
     boundaries: Boundaries = Field(default_factory=Boundaries)
     forces: Forces = Field(default_factory=Forces)
+    events: Events = Field(default_factory=Events)
     solver: Solver = Field(default_factory=Solver)
+    topology: Topology = Field(default_factory=Topology)
     output: Output = Field(default_factory=Output)
     render: Render = Field(default_factory=Render)

@@ -21,8 +21,9 @@ twice). The traction put back on edge particles,
 
 (sum_j V_j grad_w_ij = grad of the raw thickness sum, pointing into the film) makes the net
 force per edge length 2 gamma_i, pulling into the film. Its sum over the edge particles is
-removed (mass-weighted, edge particles only) so that the total momentum is conserved exactly;
-the continuous traction integrates to zero around every closed edge.
+removed (mass-weighted, edge particles only) so that the total momentum of a film without wires
+is conserved exactly (the continuous traction integrates to zero around every closed edge); a
+film on wires passes its tension to them, and keeps the traction as it is.
 
 The retracting rim is a shock (it outruns the Marangoni waves), so approaching pairs in the edge
 band feel Monaghan's artificial viscosity with signal speed sqrt(2 gamma_max / (rho h)) and
@@ -177,17 +178,20 @@ def rows_subset(offsets: np.ndarray, indices: np.ndarray, rows: np.ndarray
 
 def edge_traction(weight: np.ndarray, inward: np.ndarray, push: np.ndarray,
                   tension: np.ndarray, thickness: np.ndarray, areas: np.ndarray,
-                  density: float) -> np.ndarray:
+                  density: float, conserve: bool = True) -> np.ndarray:
     """(N, 3) accelerations of the free-edge tension, m/s^2 (see the module docstring):
     w_i (-push_i + 2 gamma_i n_i / (rho h_i sqrt(A_i))), the edge length of particle i taken
     as sqrt(A_i), with the mass-weighted total removed over the edge particles.
 
     Args: weight (N,), -; inward (N, 3) unit directions into the film; push (N, 3): the pair
     form's acceleration from the uniform part of its pressure, m/s^2; tension (N,), N/m;
-    thickness (N,), m; areas (N,), m^2; density: rho, kg/m^3.
+    thickness (N,), m; areas (N,), m^2; density: rho, kg/m^3; conserve: remove the total (a
+    film held by wires passes it to them instead).
     """
     acc = weight[:, None] * (-push + (2.0 * tension / (density * thickness * np.sqrt(areas)))
                              [:, None] * inward)
+    if not conserve:
+        return acc
     mass = density * thickness * areas
     carrier = weight * mass
     total = (mass[:, None] * acc).sum(axis=0)

@@ -74,3 +74,4 @@ def capture_droplets(state: FilmState, drops: DropletState, interior: np.ndarray
     state.surfactant_amount = state.surfactant_amount + np.bincount(
         target, drops.surfactant_amount[caught], state.count)
     return state, drops.select(~caught), int(caught.sum())
+
