@@ -185,6 +185,11 @@ class Simulation:
             if not isinstance(event, Rupture):
                 raise ValueError(f"ruptures[{k}]: {type(event).__name__}; allowed: Rupture")
         self.droplets = DropletState.empty()
+        thinnest = float(self.state.thickness.min())
+        if self.topology.enabled and self.topology.critical_thickness >= thinnest:
+            raise ValueError(f"topology.critical_thickness: {self.topology.critical_thickness!r}"
+                             f" m; allowed: below the film's thickness ({thinnest:.4g} m at its "
+                             "thinnest), or the film ruptures at once")
         self._budget = (4 * state.count if self.topology.max_particles is None
                         else self.topology.max_particles)
         self.rng = np.random.default_rng(seed)
@@ -602,7 +607,12 @@ class Simulation:
         events["droplet_coalescence"] += merged
         if step % t.resample_every == 0:
             try:
-                result = resample(state, self._fields["areas"], self.spacing,
+                # edge particles' areas are not measured well (their support is cut): they
+                # are not split
+                areas = np.where(self._fields["edge"] > 0.0,
+                                 np.minimum(self._fields["areas"], self.spacing**2),
+                                 self._fields["areas"])
+                result = resample(state, areas, self.spacing,
                                   split_factor=t.split_factor, merge_factor=t.merge_factor,
                                   max_particles=self._budget)
             except ResampleBudgetError as exc:
