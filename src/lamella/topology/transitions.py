@@ -75,3 +75,72 @@ def capture_droplets(state: FilmState, drops: DropletState, interior: np.ndarray
         target, drops.surfactant_amount[caught], state.count)
     return state, drops.select(~caught), int(caught.sum())
 
+
+
+def closing_holes(state: FilmState, offsets: np.ndarray, indices: np.ndarray,
+                  edge: np.ndarray, free: np.ndarray, size: float, speed: float
+                  ) -> list[np.ndarray]:
+    """The connected groups of edge particles (edge weight > 1/2, free, at least 5) that bound
+    a hole smaller than ``size`` (m: every particle within it of the group's centre) and close
+    faster than ``speed`` (m/s: their mean velocity towards the centre, relative to the group's
+    mean): holes that the kernel cannot resolve and that the film's motion is shutting (a
+    collapsing catenoid's neck once it has pinched)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    members = np.flatnonzero((edge > 0.5) & free)
+    if members.size < 5:
+        return []
+    slot = np.full(state.count, -1)
+    slot[members] = np.arange(members.size)
+    rows = np.repeat(np.arange(state.count), np.diff(offsets))
+    pick = (slot[rows] >= 0) & (slot[indices] >= 0)
+    graph = coo_matrix((np.ones(int(pick.sum())), (slot[rows[pick]], slot[indices[pick]])),
+                       shape=(members.size, members.size))
+    count, label = connected_components(graph, directed=False)
+    groups = []
+    for k in range(count):
+        idx = members[label == k]
+        if idx.size < 5:
+            continue
+        weight = state.volumes[idx] / state.volumes[idx].sum()
+        offset = state.positions[idx] - weight @ state.positions[idx]
+        radius = np.linalg.norm(offset, axis=1)
+        if radius.max() >= size or radius.min() <= 0.0:
+            continue
+        relative = state.velocities[idx] - weight @ state.velocities[idx]
+        if -np.mean(np.einsum("ij,ij->i", relative, offset) / radius) > speed:
+            groups.append(idx)
+    return groups
+
+
+def close_hole(state: FilmState, loop: np.ndarray, inside: np.ndarray) -> FilmState:
+    """Close the hole bounded by the edge particles ``loop``: they move onto a disc spanning it
+    (a sunflower pattern over the loop's plane, radius the loop's mean radius less half a
+    spacing), with the loop's mass-weighted mean velocity and the disc's normal, oriented away
+    from ``inside`` (a point of the film beyond the loop). Volumes and surfactant stay with
+    their particles and the momentum is unchanged; the film's tension then flattens the cap."""
+    state = state.copy()
+    volume = state.volumes[loop]
+    weight = volume / volume.sum()
+    centre = weight @ state.positions[loop]
+    offset = state.positions[loop] - centre
+    _, vectors = np.linalg.eigh(offset.T @ offset)
+    normal = vectors[:, 0]
+    if normal @ (centre - inside) < 0.0:
+        normal = -normal
+    u = vectors[:, 2] - (vectors[:, 2] @ normal) * normal
+    u /= np.linalg.norm(u)
+    v = np.cross(normal, u)
+    spacing = state.spacing if state.spacing else float(np.sqrt(np.mean(volume
+                                                                          / state.thickness[loop])))
+    radius = max(float(np.linalg.norm(offset, axis=1).mean()) - 0.5 * spacing, 0.5 * spacing)
+    k = np.arange(loop.size) + 0.5
+    r = radius * np.sqrt(k / loop.size)
+    angle = np.pi * (3.0 - np.sqrt(5.0)) * k
+    state.positions[loop] = centre + (r * np.cos(angle))[:, None] * u + \
+        (r * np.sin(angle))[:, None] * v
+    state.velocities[loop] = weight @ state.velocities[loop]
+    state.normals[loop] = normal
+    state.tangent1[loop] = u
+    return state
