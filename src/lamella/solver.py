@@ -66,24 +66,14 @@ from lamella.topology.edges import (
 )
 from lamella.topology.params import Rupture, TopologyParameters
 from lamella.topology.resample import ResampleBudgetError, resample
-from lamella.topology.transitions import (
-    capture_droplets,
-    close_hole,
-    closing_holes,
-    to_droplets,
-)
+from lamella.topology.transitions import capture_droplets, to_droplets
 
 __all__ = ["Boundaries", "Simulation", "SimulationError", "Wire"]
 
 Motion = Fixed | Translation | Rotation | ScriptedPath
 STAGES = ("forces", "gas", "integrate", "transport", "geometry", "topology")
 TOPOLOGY_EVENTS = ("ruptures", "ruptured_particles", "film_to_droplet", "droplet_to_film",
-                   "droplet_coalescence", "inserted", "merged", "holes_closed", "gas_released")
-HOLE_SIZE = 2.0
-"""A hole whose edge lies within this x the support radius of its centre is too small for the
-kernel to resolve; it closes if its edge is closing faster than ``HOLE_SPEED``."""
-HOLE_SPEED = 0.1
-"""... x the Taylor-Culick speed sqrt(2 gamma_max / (rho h)) (an opening hole never closes)."""
+                   "droplet_coalescence", "inserted", "merged", "gas_released")
 """The topology event counts of ``Simulation.events`` (``diagnostics()["events"]``)."""
 """The stages of a step, in order, as ``Simulation.timings`` names them."""
 
@@ -609,23 +599,6 @@ class Simulation:
             gases = self._remap_gases(kept, origin, convert.size)
             surface = self._geometry(state, step, strict=False)
         f = self._fields
-        loops = closing_holes(state, surface.neighbors.offsets, surface.neighbors.indices,
-                              f["edge"], ~self._wire_mask(state),
-                              HOLE_SIZE * surface.support_radius,
-                              HOLE_SPEED * math.sqrt(2.0 * float(f["tension"].max()) / (
-                                  self.params.density * float(np.median(f["thickness"])))))
-        for loop in loops:
-            nb = surface.neighbors
-            near = np.unique(np.concatenate([nb.indices[nb.offsets[i]:nb.offsets[i + 1]]
-                                             for i in loop]))
-            near = near[f["edge"][near] <= 0.5]
-            inside = (state.positions[near].mean(axis=0) if near.size
-                      else state.positions.mean(axis=0))
-            state = close_hole(state, loop, inside)
-        if loops:
-            events["holes_closed"] += len(loops)
-            surface = self._geometry(state, step, strict=False)
-            f = self._fields
         interior = (f["edge"] == 0.0) & ~self._wire_mask(state)
         state, drops, captured = capture_droplets(state, drops, interior, self.spacing,
                                                   t.droplet_capture)

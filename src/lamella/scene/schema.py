@@ -272,9 +272,6 @@ class Topology(Table):
     min_neighbors: Count = Field(
         _TOPOLOGY.min_neighbors, description="A free particle with fewer film neighbours has "
         "left the film and becomes a droplet, particles.")
-    curvature_limit: Positive = Field(
-        _TOPOLOGY.curvature_limit, description="A particle whose largest principal curvature x "
-        "support radius exceeds this (a pinching neck) becomes a droplet, dimensionless.")
     split_factor: AboveOne = Field(
         _TOPOLOGY.split_factor, description="A free particle whose spacing sqrt(A) exceeds "
         "this x the target spacing is split in two, dimensionless.")

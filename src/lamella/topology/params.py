@@ -37,9 +37,6 @@ class TopologyParameters:
             sheds its liquid as a droplet (rim liquid that piles up), - (> 1).
         min_neighbors: a free particle with fewer film neighbours has left the film and becomes
             a droplet (>= 1).
-        curvature_limit: a particle whose largest principal curvature x support radius exceeds
-            this is bent more than the kernel can represent (a pinching neck) and becomes a
-            droplet, - (> 0).
         split_factor: a free particle whose spacing sqrt(A) exceeds this x the target spacing
             is split in two, - (> 1).
         merge_factor: free particles closer than this x the target spacing merge (collapsed
@@ -59,7 +56,6 @@ class TopologyParameters:
     shock_viscosity: float = 1.0
     rim_thickness_ratio: float = 4.0
     min_neighbors: int = 3
-    curvature_limit: float = 1.0
     split_factor: float = 1.6
     merge_factor: float = 0.4
     resample_every: int = 1
@@ -72,7 +68,7 @@ class TopologyParameters:
         rules = {
             "critical_thickness": (">", 0.0, "m"), "air_density": (">=", 0.0, "kg/m^3"),
             "air_viscosity": (">=", 0.0, "Pa s"), "shock_viscosity": (">=", 0.0, "-"),
-            "rim_thickness_ratio": (">", 1.0, "-"), "curvature_limit": (">", 0.0, "-"),
+            "rim_thickness_ratio": (">", 1.0, "-"),
             "split_factor": (">", 1.0, "-"), "droplet_capture": (">=", 0.0, "-"),
         }
         for name, (op, bound, unit) in rules.items():
