@@ -66,13 +66,13 @@ from lamella.topology.edges import (
 )
 from lamella.topology.params import Rupture, TopologyParameters
 from lamella.topology.resample import ResampleBudgetError, resample
-from lamella.topology.transitions import capture_droplets, to_droplets
+from lamella.topology.transitions import capture_droplets, drip, to_droplets
 
 __all__ = ["Boundaries", "Simulation", "SimulationError", "Wire"]
 
 Motion = Fixed | Translation | Rotation | ScriptedPath
 STAGES = ("forces", "gas", "integrate", "transport", "geometry", "topology")
-TOPOLOGY_EVENTS = ("ruptures", "ruptured_particles", "film_to_droplet", "droplet_to_film",
+TOPOLOGY_EVENTS = ("ruptures", "ruptured_particles", "film_to_droplet", "drips", "droplet_to_film",
                    "droplet_coalescence", "inserted", "merged", "gas_released")
 """The topology event counts of ``Simulation.events`` (``diagnostics()["events"]``)."""
 """The stages of a step, in order, as ``Simulation.timings`` names them."""
@@ -599,6 +599,17 @@ class Simulation:
             gases = self._remap_gases(kept, origin, convert.size)
             surface = self._geometry(state, step, strict=False)
         f = self._fields
+        free = ~self._wire_mask(state)
+        inside = f["edge"] <= 0.5
+        if inside.any():  # liquid gathered beyond what a film particle holds drips off
+            limit = t.rim_thickness_ratio * float(np.median(f["thickness"][inside]))
+            heavy = free & inside & (f["thickness"] > limit)
+            if heavy.any():
+                state, drops = drip(state, drops, f["thickness"], np.full(state.count, limit),
+                                    heavy)
+                events["drips"] += int(heavy.sum())
+                surface = self._geometry(state, step, strict=False)
+                f = self._fields
         interior = (f["edge"] == 0.0) & ~self._wire_mask(state)
         state, drops, captured = capture_droplets(state, drops, interior, self.spacing,
                                                   t.droplet_capture)

@@ -8,7 +8,7 @@ from lamella.droplets import DropletState, coalesce, drag_factor
 from lamella.surface import PointSurface
 from lamella.topology.edges import edge_moments, edge_weight
 from lamella.topology.params import Rupture, TopologyParameters
-from lamella.topology.transitions import capture_droplets, to_droplets
+from lamella.topology.transitions import capture_droplets, drip, to_droplets
 
 
 def drops(n, seed=0):
@@ -45,7 +45,7 @@ def test_film_to_droplet_and_back_conserve_exactly():
     assert d.count == 3 and film.count == state.count - 3
     assert film.volumes.sum() + d.volumes.sum() == pytest.approx(state.volumes.sum(), rel=1e-15)
     assert np.array_equal(origin, np.flatnonzero(~convert))
-    d.velocities[:] = [0.0, 0.0, 1.0]
+    d.velocities[:] = [0.0, 0.0, -1.0]  # falling onto the film from above
     far = d.copy()
     _, _, none = capture_droplets(film, far, np.ones(film.count, dtype=bool), 5e-4, 0.5)
     assert none == 0  # a spacing away from the nearest particle: not touching
@@ -92,3 +92,25 @@ def test_particle_budget_stops_the_run_with_a_message():
     sim = Simulation(state, topology=TopologyParameters(max_particles=10))
     with pytest.raises(Exception, match="budget"):
         sim.step()
+
+
+def test_drip_sheds_the_excess_and_a_drop_moving_with_the_film_is_not_recaught():
+    state = sample.disk(0.005, 5e-4)
+    state.velocities[:] = [0.0, 0.0, -0.3]
+    thickness = state.thickness.copy()
+    thickness[7] *= 6.0
+    heavy = np.zeros(state.count, dtype=bool)
+    heavy[7] = True
+    limit = np.full(state.count, 4.0 * state.thickness[0])
+    film, d = drip(state, DropletState.empty(), thickness, limit, heavy)
+    assert d.count == 1
+    assert film.volumes[7] == pytest.approx(state.volumes[7] * 4.0 / 6.0, rel=1e-14)
+    assert film.volumes.sum() + d.volumes.sum() == pytest.approx(state.volumes.sum(), rel=1e-15)
+    assert film.surfactant_amount.sum() == state.surfactant_amount.sum()  # stays on the film
+    assert np.array_equal(d.velocities[0], state.velocities[7])
+    _, left, caught = capture_droplets(film, d, np.ones(film.count, dtype=bool), 5e-4, 0.5)
+    assert caught == 0 and left.count == 1  # it moves with its particle: not approaching
+    d.velocities[0] = [0.0, 0.0, -0.3] - 0.5 * film.normals[7]  # now it moves into the film
+    d.positions[0] = film.positions[7] + 1e-5 * film.normals[7]
+    _, left, caught = capture_droplets(film, d, np.ones(film.count, dtype=bool), 5e-4, 0.5)
+    assert caught == 1 and left.count == 0

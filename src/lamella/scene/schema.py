@@ -268,7 +268,8 @@ class Topology(Table):
         "dimensionless.")
     rim_thickness_ratio: AboveOne = Field(
         _TOPOLOGY.rim_thickness_ratio, description="An edge particle thicker than this x the "
-        "film's median thickness sheds its liquid as a droplet, dimensionless.")
+        "film's median thickness sheds its liquid as a droplet; an interior particle thicker than "
+        "that keeps it and drips the rest, dimensionless.")
     min_neighbors: Count = Field(
         _TOPOLOGY.min_neighbors, description="A free particle with fewer film neighbours has "
         "left the film and becomes a droplet, particles.")

@@ -34,7 +34,8 @@ class TopologyParameters:
         shock_viscosity: alpha of the Monaghan artificial viscosity on approaching pairs in the
             free-edge band (the retracting rim is a shock, PHYSICS.md 3c), - (>= 0).
         rim_thickness_ratio: an edge particle thicker than this x the film's median thickness
-            sheds its liquid as a droplet (rim liquid that piles up), - (> 1).
+            sheds its liquid as a droplet (rim liquid that piles up); an interior particle
+            thicker than that keeps it and drips the rest, - (> 1).
         min_neighbors: a free particle with fewer film neighbours has left the film and becomes
             a droplet (>= 1).
         split_factor: a free particle whose spacing sqrt(A) exceeds this x the target spacing

@@ -3,9 +3,11 @@
 - ``to_droplets``: film particles become droplets one to one (the same volume, surfactant,
   position and velocity), so sums and momentum are unchanged to round-off.
 - ``capture_droplets``: a droplet whose centre comes within its radius plus ``capture`` x the
-  spacing of a film particle with a full film neighbourhood (edge weight 0) merges into the
-  nearest such particle: volumes and surfactant add, the velocity becomes the
-  momentum-conserving mean, the particle stays where it is.
+  spacing of a film particle with a full film neighbourhood (edge weight 0), and that is not
+  moving away from that particle's plane, merges into it: volumes and surfactant add, the
+  velocity becomes the momentum-conserving mean, the particle stays where it is;
+- ``drip``: a film particle thicker than a limit keeps the limit and sheds the excess liquid as
+  a droplet with its velocity (the film keeps the surfactant, which lives on the interfaces).
 
 The criteria that select particles live in ``Simulation`` (solver.py), which orders them;
 docs/design/topology.md lists them with their measurements.
@@ -19,7 +21,7 @@ from scipy.spatial import cKDTree
 from lamella.droplets import DropletState
 from lamella.state import FilmState
 
-__all__ = ["capture_droplets", "select_particles", "to_droplets"]
+__all__ = ["capture_droplets", "drip", "select_particles", "to_droplets"]
 
 _FIELDS = ("positions", "velocities", "normals", "tangent1", "volumes", "thickness",
            "surfactant_amount", "flags")
@@ -55,7 +57,12 @@ def capture_droplets(state: FilmState, drops: DropletState, interior: np.ndarray
         return state, drops, 0
     radii = drops.radii
     distance, nearest = cKDTree(state.positions[hosts]).query(drops.positions)
-    caught = distance < radii + capture * spacing
+    host = hosts[nearest]
+    # touching, and not moving away from the host's plane (a drop just shed is not re-caught)
+    side = np.einsum("ij,ij->i", drops.positions - state.positions[host], state.normals[host])
+    closing = np.einsum("ij,ij->i", drops.velocities - state.velocities[host],
+                        state.normals[host]) * np.sign(side)
+    caught = (distance < radii + capture * spacing) & (closing < 0.0)
     if not caught.any():
         return state, drops, 0
     state = state.copy()
@@ -76,3 +83,21 @@ def capture_droplets(state: FilmState, drops: DropletState, interior: np.ndarray
     return state, drops.select(~caught), int(caught.sum())
 
 
+
+
+def drip(state: FilmState, drops: DropletState, thickness: np.ndarray, limit: np.ndarray,
+         shed: np.ndarray) -> tuple[FilmState, DropletState]:
+    """The particles where ``shed`` is true keep the volume of the thickness ``limit`` (m) over
+    their area V / ``thickness`` and shed the rest as one droplet each, at their position and
+    with their velocity (volume and momentum exact); the film keeps the surfactant."""
+    idx = np.flatnonzero(shed)
+    if idx.size == 0:
+        return state, drops
+    state = state.copy()
+    keep = state.volumes[idx] * limit[idx] / thickness[idx]
+    excess = state.volumes[idx] - keep
+    drops = drops.append(state.positions[idx], state.velocities[idx], excess,
+                         np.zeros(idx.size))
+    state.thickness[idx] *= keep / state.volumes[idx]
+    state.volumes[idx] = keep
+    return state, drops
