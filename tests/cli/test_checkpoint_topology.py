@@ -99,7 +99,9 @@ def test_wires_keep_moving_after_loading_a_changed_film(tmp_path):
     fresh.advance(2e-4)
     assert_same(sim, fresh)
     rings = np.abs(fresh.state.positions[fresh._wire, 2])
-    assert np.allclose(rings, 0.005 + 0.01 * fresh.time, rtol=1e-9)  # pulled apart at 1 cm/s
+    speed = abs(scene.boundaries.wires[1].motion.velocity[2])
+    # each ring pulled away from the middle at its wire speed
+    assert np.allclose(rings, 0.5 * scene.geometry.separation + speed * fresh.time, rtol=1e-9)
 
 
 def test_snapshot_restores_a_changed_film_and_its_droplets():
