@@ -79,13 +79,13 @@ TOPOLOGY_EVENTS = ("ruptures", "ruptured_particles", "film_to_droplet", "drips",
 
 
 class SimulationError(RuntimeError):
-    """A step went unstable. ``step``, ``quantity`` and ``particle`` say where; the simulation's
-    ``state`` is still the last good one."""
+    """A step went unstable. ``step``, ``quantity`` and ``particle`` (-1: the whole film) say
+    where; the simulation's ``state`` is still the last good one."""
 
     def __init__(self, step: int, quantity: str, particle: int, detail: str) -> None:
         self.step, self.quantity, self.particle, self.detail = step, quantity, particle, detail
-        super().__init__(f"step {step}: {quantity} of particle {particle} {detail}; the state "
-                         f"of step {step - 1} is kept")
+        where = f"{quantity} of particle {particle}" if particle >= 0 else quantity
+        super().__init__(f"step {step}: {where} {detail}; the state of step {step - 1} is kept")
 
 
 @dataclass(frozen=True, eq=False)
@@ -627,7 +627,7 @@ class Simulation:
                                   split_factor=t.split_factor, merge_factor=t.merge_factor,
                                   max_particles=self._budget)
             except ResampleBudgetError as exc:
-                raise SimulationError(step, "particle count", -1, f"would exceed the budget: "
+                raise SimulationError(step, "particle count", -1, f"is over the budget: "
                                       f"{exc}") from None
             if result.inserted or result.merged:
                 events["inserted"] += result.inserted

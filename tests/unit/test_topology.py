@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from lamella import Simulation, sample
+from lamella import Simulation, SimulationError, sample
 from lamella.droplets import DropletState, coalesce, drag_factor
 from lamella.surface import PointSurface
 from lamella.topology.edges import edge_moments, edge_weight
@@ -90,7 +90,7 @@ def test_particle_budget_stops_the_run_with_a_message():
     state = sample.disk(0.005, 5e-4)
     state.positions[5] = state.positions[6] + [1e-5, 0.0, 0.0]  # a collapsed pair to merge
     sim = Simulation(state, topology=TopologyParameters(max_particles=10))
-    with pytest.raises(Exception, match="budget"):
+    with pytest.raises(SimulationError, match="particle count is over the budget"):
         sim.step()
 
 
