@@ -198,7 +198,7 @@ def test_bad_input_exit_codes_without_traceback(tmp_path, capsys):
 def test_scenes_schema_validate_info(tmp_path, capsys):
     assert main(["scenes"]) == 0
     out = capsys.readouterr().out
-    assert "catenoid" in out and "[dynamics only]" in out
+    assert "catenoid" in out and "[dynamics only]" not in out  # every preset is complete
     assert main(["schema"]) == 0
     assert json.loads(capsys.readouterr().out)["title"] == "Scene"
     assert main(["validate", "oscillating_bubble"]) == 0
