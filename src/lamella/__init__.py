@@ -18,6 +18,7 @@ from lamella.boundary import (
     SphereObstacle,
     Translation,
 )
+from lamella.droplets import DropletState
 from lamella.kernels import KernelKind
 from lamella.params import FilmParameters
 from lamella.physics.gas import EnclosedGas
@@ -27,6 +28,7 @@ from lamella.scene import Scene, SceneError, load_scene
 from lamella.solver import Boundaries, Simulation, SimulationError, Wire
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import PointSurface
+from lamella.topology import Rupture, TopologyParameters
 
 __version__ = "0.1.0.dev0"
 
@@ -34,6 +36,7 @@ __all__ = [
     "Boundaries",
     "BoxObstacle",
     "CircleRim",
+    "DropletState",
     "EnclosedGas",
     "FilmParameters",
     "FilmState",
@@ -44,12 +47,14 @@ __all__ = [
     "PointSurface",
     "PolygonRim",
     "Rotation",
+    "Rupture",
     "Scene",
     "SceneError",
     "ScriptedPath",
     "Simulation",
     "SimulationError",
     "SphereObstacle",
+    "TopologyParameters",
     "Translation",
     "Wire",
     "__version__",

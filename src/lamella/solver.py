@@ -66,7 +66,12 @@ from lamella.topology.edges import (
 )
 from lamella.topology.params import Rupture, TopologyParameters
 from lamella.topology.resample import ResampleBudgetError, resample
-from lamella.topology.transitions import capture_droplets, drip, to_droplets
+from lamella.topology.transitions import (
+    capture_droplets,
+    drip,
+    neighbourhood_stats,
+    to_droplets,
+)
 
 __all__ = ["Boundaries", "Simulation", "SimulationError", "Wire"]
 
@@ -295,12 +300,12 @@ class Simulation:
         args = (state.positions, surface.tangent1, surface.tangent2, surface.support_radius,
                 self.params.kernel.code)
         nb = surface.neighbors
-        moment, coverage, _ = edge_moments(nb.offsets, nb.indices, state.positions,
+        moment, coverage = edge_moments(nb.offsets, nb.indices, state.positions,
                                            state.volumes, state.thickness, *args)
         ghosts = surface.ghosts
         if ghosts is not None:
             g = ghosts.sources
-            m2, c2, _ = edge_moments(ghosts.neighbors.offsets, ghosts.neighbors.indices,
+            m2, c2 = edge_moments(ghosts.neighbors.offsets, ghosts.neighbors.indices,
                                      ghosts.positions, ghosts.volumes, state.thickness[g], *args)
             moment += m2
             coverage += c2
@@ -572,8 +577,8 @@ class Simulation:
             opened |= thin
             events["ruptured_particles"] += int(opened.sum())
             nb = surface.neighbors
-            free_neighbors = np.add.reduceat(free[nb.indices].astype(np.int64),
-                                             nb.offsets[:-1]) if nb.indices.size else 0
+            free_neighbors, _ = neighbourhood_stats(nb.offsets, nb.indices,
+                                                          state.positions, free)
             lonely = free & ~convert & (free_neighbors - 1 < t.min_neighbors)
             edge = f["edge"]
             interior = edge == 0.0
@@ -616,13 +621,16 @@ class Simulation:
         events["droplet_to_film"] += captured
         drops, merged = coalesce(drops)
         events["droplet_coalescence"] += merged
-        if step % t.resample_every == 0:
+        # edge particles' areas are not measured well (their support is cut): never split
+        areas = np.where(self._fields["edge"] > 0.0,
+                         np.minimum(self._fields["areas"], self.spacing**2),
+                         self._fields["areas"])
+        if step % t.resample_every == 0 and (
+                (areas > (t.split_factor * self.spacing) ** 2).any()
+                or (neighbourhood_stats(surface.neighbors.offsets, surface.neighbors.indices,
+                                        state.positions, ~self._wire_mask(state))[1]
+                    < t.merge_factor * self.spacing).any()):
             try:
-                # edge particles' areas are not measured well (their support is cut): they
-                # are not split
-                areas = np.where(self._fields["edge"] > 0.0,
-                                 np.minimum(self._fields["areas"], self.spacing**2),
-                                 self._fields["areas"])
                 result = resample(state, areas, self.spacing,
                                   split_factor=t.split_factor, merge_factor=t.merge_factor,
                                   max_particles=self._budget)

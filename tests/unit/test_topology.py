@@ -62,7 +62,7 @@ def test_edge_weight_is_zero_inside_and_one_on_a_free_edge():
     state.flags[:] = 0
     state.rims = ()
     surface = PointSurface(state)
-    moment, coverage, _ = edge_moments(
+    moment, coverage = edge_moments(
         surface.neighbors.offsets, surface.neighbors.indices, state.positions, state.volumes,
         state.thickness, state.positions, surface.tangent1, surface.tangent2,
         surface.support_radius, 0)

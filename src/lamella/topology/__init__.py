@@ -1,6 +1,9 @@
-"""Topology changes: resampling (inserting and merging particles). Rupture, the film-droplet
-transition and droplets are not built yet (issue #6)."""
+"""Topology changes: free film edges and their tension (``edges``), film <-> droplet transitions
+(``transitions``), resampling (``resample``), and their parameters and rupture events
+(``params``). ``Simulation`` (solver.py) orders them in its topology stage; the design and
+measurements are in docs/design/topology.md."""
 
+from lamella.topology.params import Rupture, TopologyParameters
 from lamella.topology.resample import ResampleBudgetError, Resampled, resample
 
-__all__ = ["ResampleBudgetError", "Resampled", "resample"]
+__all__ = ["ResampleBudgetError", "Resampled", "Rupture", "TopologyParameters", "resample"]

@@ -51,8 +51,8 @@ EDGE_HIGH = 0.10
 def edge_moments(offsets, indices, source_positions, source_volumes, source_thickness,
                  positions, tangent1, tangent2, support_radius, kind):
     """Raw sums over each particle's sources (CSR rows): (N, 3) sum_j A_j W_ij (x_j - x_i)_t,
-    m^3; (N,) coverage sum_j A_j W_ij, -; (N, 3) sum_j V_j grad_w_ij (tangential, world), the
-    gradient of the thickness sum, m/m.
+    m^3 (the area-weighted first moment, world frame), and (N,) the coverage
+    sum_j A_j W_ij, -.
 
     Args: offsets, indices: CSR source lists; source_positions (M, 3), m; source_volumes (M,),
     m^3; source_thickness (M,), m (A_j = V_j / h_j); positions (N, 3), m; tangent1, tangent2
@@ -61,12 +61,9 @@ def edge_moments(offsets, indices, source_positions, source_volumes, source_thic
     n = positions.shape[0]
     moment = np.zeros((n, 3))
     coverage = np.zeros(n)
-    grad = np.zeros((n, 3))
     for i in prange(n):
         mu = 0.0
         mv = 0.0
-        gu = 0.0
-        gv = 0.0
         c = 0.0
         for k in range(offsets[i], offsets[i + 1]):
             j = indices[k]
@@ -75,21 +72,15 @@ def edge_moments(offsets, indices, source_positions, source_volumes, source_thic
             ez = source_positions[j, 2] - positions[i, 2]
             u = ex * tangent1[i, 0] + ey * tangent1[i, 1] + ez * tangent1[i, 2]
             v = ex * tangent2[i, 0] + ey * tangent2[i, 1] + ez * tangent2[i, 2]
-            r = math.sqrt(u * u + v * v)
-            area = source_volumes[j] / source_thickness[j]
-            w = kernel_value(kind, 2, r, support_radius)
-            c += area * w
-            mu += area * w * u
-            mv += area * w * v
-            if r > 0.0:
-                f = -kernel_gradient(kind, 2, r, support_radius) / r
-                gu += source_volumes[j] * f * u
-                gv += source_volumes[j] * f * v
+            aw = source_volumes[j] / source_thickness[j] * kernel_value(
+                kind, 2, math.sqrt(u * u + v * v), support_radius)
+            c += aw
+            mu += aw * u
+            mv += aw * v
         coverage[i] = c
         for d in range(3):
             moment[i, d] = mu * tangent1[i, d] + mv * tangent2[i, d]
-            grad[i, d] = gu * tangent1[i, d] + gv * tangent2[i, d]
-    return moment, coverage, grad
+    return moment, coverage
 
 
 def edge_weight(moment: np.ndarray, coverage: np.ndarray, support_radius: float) -> np.ndarray:

@@ -16,12 +16,13 @@ docs/design/topology.md lists them with their measurements.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit, prange
 from scipy.spatial import cKDTree
 
 from lamella.droplets import DropletState
 from lamella.state import FilmState
 
-__all__ = ["capture_droplets", "drip", "select_particles", "to_droplets"]
+__all__ = ["capture_droplets", "drip", "neighbourhood_stats", "select_particles", "to_droplets"]
 
 _FIELDS = ("positions", "velocities", "normals", "tangent1", "volumes", "thickness",
            "surfactant_amount", "flags")
@@ -101,3 +102,29 @@ def drip(state: FilmState, drops: DropletState, thickness: np.ndarray, limit: np
     state.thickness[idx] *= keep / state.volumes[idx]
     state.volumes[idx] = keep
     return state, drops
+
+
+@njit(cache=True, parallel=True)
+def neighbourhood_stats(offsets, indices, positions, free):
+    """Per particle: the number of free particles among its neighbours (itself included when
+    free), and the distance to its nearest other neighbour, m (inf without one)."""
+    n = offsets.size - 1
+    count = np.zeros(n, dtype=np.int64)
+    nearest = np.full(n, np.inf)
+    for i in prange(n):
+        c = 0
+        best = np.inf
+        for k in range(offsets[i], offsets[i + 1]):
+            j = indices[k]
+            if free[j]:
+                c += 1
+            if j != i:
+                d = 0.0
+                for a in range(3):
+                    e = positions[j, a] - positions[i, a]
+                    d += e * e
+                if d < best:
+                    best = d
+        count[i] = c
+        nearest[i] = np.sqrt(best)
+    return count, nearest
