@@ -190,11 +190,11 @@ class Simulation:
             if not isinstance(event, Rupture):
                 raise ValueError(f"ruptures[{k}]: {type(event).__name__}; allowed: Rupture")
         self.droplets = DropletState.empty()
-        thinnest = float(self.state.thickness.min())
-        if self.topology.enabled and self.topology.critical_thickness >= thinnest:
+        typical = float(np.median(self.state.thickness))
+        if self.topology.enabled and self.topology.critical_thickness >= typical:
             raise ValueError(f"topology.critical_thickness: {self.topology.critical_thickness!r}"
-                             f" m; allowed: below the film's thickness ({thinnest:.4g} m at its "
-                             "thinnest), or the film ruptures at once")
+                             f" m; allowed: below the film's thickness ({typical:.4g} m, its "
+                             "median), or the whole film ruptures at once")
         self._budget = (4 * state.count if self.topology.max_particles is None
                         else self.topology.max_particles)
         self.rng = np.random.default_rng(seed)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from lamella import Simulation, SimulationError, sample
+from lamella import Simulation, SimulationError, sample, with_concentration
 from lamella.droplets import DropletState, coalesce, drag_factor
 from lamella.surface import PointSurface
 from lamella.topology.edges import edge_moments, edge_weight
@@ -114,3 +114,22 @@ def test_drip_sheds_the_excess_and_a_drop_moving_with_the_film_is_not_recaught()
     d.positions[0] = film.positions[7] + 1e-5 * film.normals[7]
     _, left, caught = capture_droplets(film, d, np.ones(film.count, dtype=bool), 5e-4, 0.5)
     assert caught == 1 and left.count == 0
+
+
+def test_a_spot_thinner_than_the_critical_thickness_ruptures_and_the_hole_opens():
+    state = with_concentration(sample.disk(0.005, 2.5e-4, 5e-7), 4.1e-6)
+    spot = np.hypot(state.positions[:, 0], state.positions[:, 1]) < 6e-4
+    state.volumes[spot] *= 0.3  # a thinned spot: 150 nm
+    state.thickness[spot] *= 0.3
+    sim = Simulation(state, topology=TopologyParameters(critical_thickness=2e-7))
+    volume = state.volumes.sum()
+    holes = []
+    for _ in range(15):
+        sim.step()
+        holes.append(np.hypot(sim.state.positions[:, 0], sim.state.positions[:, 1]).min())
+    events = sim.diagnostics()["events"]
+    # the measured thickness is the kernel-smoothed one: the spot's centre is below 200 nm
+    assert events["ruptures"] >= 1 and 0 < events["ruptured_particles"] <= spot.sum()
+    assert holes[-1] > 2 * holes[0] > 0.0  # the hole opens under the film's tension
+    d = sim.diagnostics()
+    assert d["liquid_volume"] + d["droplet_volume"] == pytest.approx(volume, rel=1e-12)
