@@ -140,7 +140,7 @@ def save_checkpoint(path: Path, sim: Simulation, frame: int, scene_hash: str) ->
         "format": CHECKPOINT_FORMAT, "lamella": _version(), "scene_hash": scene_hash,
         "frame": frame, "time": sim.time.hex(), "steps": sim.steps, "dt": sim.dt.hex(),
         "dt_bound": sim.dt_bound, "last_acceleration": sim._last_acceleration.hex(),
-        "events": sim.events, "spacing": sim.state.spacing,
+        "events": sim.events, "spacing": sim.state.spacing, "film_gone": sim.film_gone,
         "random_state": sim.rng.bit_generator.state,
         "gas": [{"outside_pressure": g.outside_pressure.hex(), "constant": g.constant.hex(),
                  "adiabatic_index": g.adiabatic_index.hex(),
@@ -206,7 +206,7 @@ def load_checkpoint(path: Path, sim: Simulation, scene_hash: str) -> int:
         float.fromhex(g["pressure_excess"]), float.fromhex(g["volume"]),
         None if g["reference"] is None else np.array([float.fromhex(v) for v in g["reference"]]),
     ) for k, g in enumerate(meta["gas"])]
-    sim._surface = sim._geometry(state, meta["steps"])
+    sim._surface = sim._geometry(state, meta["steps"], strict=not sim.topology.enabled)
     sim.state, sim._wire, sim.gas, sim.droplets = state, wire, gas, droplets
     sim.time = float.fromhex(meta["time"])
     sim.steps = meta["steps"]
@@ -215,6 +215,7 @@ def load_checkpoint(path: Path, sim: Simulation, scene_hash: str) -> int:
     sim._last_acceleration = float.fromhex(meta["last_acceleration"])
     sim.events = {**dict.fromkeys(sim.events, 0), **meta["events"]}  # counters added since: 0
     sim.rng.bit_generator.state = meta["random_state"]
+    sim.film_gone = bool(meta.get("film_gone", False))
     return int(meta["frame"])
 
 
@@ -228,7 +229,7 @@ def _snapshot(sim: Simulation) -> dict:
             "time": sim.time, "steps": sim.steps, "dt": sim.dt, "dt_bound": sim.dt_bound,
             "last_acceleration": sim._last_acceleration, "events": dict(sim.events),
             "gas": [dataclasses.replace(g, particles=g.particles.copy()) for g in sim.gas],
-            "random_state": sim.rng.bit_generator.state}
+            "film_gone": sim.film_gone, "random_state": sim.rng.bit_generator.state}
 
 
 def _restore_snapshot(sim: Simulation, snap: dict) -> None:
@@ -239,6 +240,7 @@ def _restore_snapshot(sim: Simulation, snap: dict) -> None:
     sim._last_acceleration, sim.events, sim.gas = snap["last_acceleration"], snap["events"], \
         snap["gas"]
     sim.rng.bit_generator.state = snap["random_state"]
+    sim.film_gone = snap["film_gone"]
 
 
 def scene_hash(scene: Scene) -> str:

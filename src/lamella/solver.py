@@ -190,6 +190,8 @@ class Simulation:
             if not isinstance(event, Rupture):
                 raise ValueError(f"ruptures[{k}]: {type(event).__name__}; allowed: Rupture")
         self.droplets = DropletState.empty()
+        self.film_gone = False
+        """True once the whole film has turned into droplets: steps move only the droplets."""
         typical = float(np.median(self.state.thickness))
         if self.topology.enabled and self.topology.critical_thickness >= typical:
             raise ValueError(f"topology.critical_thickness: {self.topology.critical_thickness!r}"
@@ -349,6 +351,11 @@ class Simulation:
 
     def stable_dt(self) -> tuple[float, str]:
         """courant x the smallest bound, capped at ``max_dt``; and the bound's name."""
+        if self.film_gone:  # droplets only: a spacing per step at the fastest droplet
+            speed = float(np.sqrt((self.droplets.velocities**2).sum(axis=1)).max(initial=0.0))
+            if speed > 0.0 and self.spacing / speed < self.params.max_dt:
+                return self.params.courant * self.spacing / speed, "droplet advection"
+            return self.params.max_dt, "max_dt"
         bounds = self.time_step_bounds()
         name = min(bounds, key=bounds.get)
         dt = self.params.courant * bounds[name]
@@ -440,6 +447,8 @@ class Simulation:
         return self._step(float(dt), "given")
 
     def _step(self, dt: float, bound: str) -> float:
+        if self.film_gone:
+            return self._droplet_step(dt, bound)
         p, state = self.params, self.state
         surface, f = self._surface, self._fields
         step = self.steps + 1
@@ -524,6 +533,7 @@ class Simulation:
             self.timings[stage] += end - start
         self.state, self._surface, self.droplets, self.gas = new, surface_next, drops, gases
         self._wire = self._wire_mask(new)
+        self.film_gone = bool(events.pop("film_gone", 0))
         for name, count in events.items():
             self.events[name] += count
         self.time = new_time
@@ -537,6 +547,19 @@ class Simulation:
         return dt
 
     # --- topology ---------------------------------------------------------------------------
+
+    def _droplet_step(self, dt: float, bound: str) -> float:
+        """A step once the whole film has turned into droplets: the droplets move and coalesce,
+        the film's last particle stays as it was (``film_gone``)."""
+        start = time.perf_counter()
+        drops, merged = coalesce(self._move_droplets(dt))
+        self.droplets = drops
+        self.events["droplet_coalescence"] += merged
+        self.time += dt
+        self.steps += 1
+        self.dt, self.dt_bound = dt, bound
+        self.timings["topology"] += time.perf_counter() - start
+        return dt
 
     def _move_droplets(self, dt: float) -> DropletState:
         """The droplets after a step of ``dt``: gravity, the air's drag (implicit), obstacles."""
@@ -593,16 +616,17 @@ class Simulation:
             if not convert.any():
                 break
             # a closed film with a hole holds no gas any more
-            if convert.sum() >= state.count:
-                raise SimulationError(step, "film", int(np.flatnonzero(convert)[0]),
-                                      "is the film's last particle: the whole film has turned "
-                                      "into droplets")
+            if convert.all():  # no film is left: its largest particle stays, frozen
+                convert[int(np.argmax(state.volumes))] = False
+                events["film_gone"] = 1
             holes = convert & (surface.neighbor_counts - 1 >= t.min_neighbors)
             kept = [g for g in gases if not holes[g.particles].any()]
             events["gas_released"] += len(gases) - len(kept)
             state, drops, origin = to_droplets(state, drops, convert)
             gases = self._remap_gases(kept, origin, convert.size)
             surface = self._geometry(state, step, strict=False)
+            if events.get("film_gone"):
+                return state, surface, drops, []
         f = self._fields
         free = ~self._wire_mask(state)
         inside = f["edge"] <= 0.5

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from lamella import Simulation, SimulationError, sample, with_concentration
+from lamella import FilmParameters, Simulation, SimulationError, sample, with_concentration
 from lamella.droplets import DropletState, coalesce, drag_factor
 from lamella.surface import PointSurface
 from lamella.topology.edges import edge_moments, edge_weight
@@ -131,5 +131,27 @@ def test_a_spot_thinner_than_the_critical_thickness_ruptures_and_the_hole_opens(
     # the measured thickness is the kernel-smoothed one: the spot's centre is below 200 nm
     assert events["ruptures"] >= 1 and 0 < events["ruptured_particles"] <= spot.sum()
     assert holes[-1] > 2 * holes[0] > 0.0  # the hole opens under the film's tension
+    d = sim.diagnostics()
+    assert d["liquid_volume"] + d["droplet_volume"] == pytest.approx(volume, rel=1e-12)
+
+
+def test_a_film_that_turns_entirely_into_droplets_keeps_one_particle_and_moves_the_drops():
+    state = sample.square(0.01, 2.5e-4)
+    state.flags[:] = 0
+    state.rims = ()
+    keep = np.zeros(state.count, dtype=bool)
+    keep[[0, 1, 40, 41, 80]] = True  # scattered particles: no film among them
+    from lamella.topology.transitions import select_particles
+
+    state = select_particles(state, keep)
+    sim = Simulation(state, FilmParameters(gravity=(0.0, 0.0, -9.81)))
+    volume = state.volumes.sum()
+    sim.step()
+    assert sim.film_gone and sim.state.count == 1 and sim.droplets.count == 4
+    z = sim.droplets.positions[:, 2].copy()
+    frozen = sim.state.positions.copy()
+    sim.advance(1e-3)
+    assert np.all(sim.droplets.positions[:, 2] < z)  # the drops fall
+    assert np.array_equal(sim.state.positions, frozen)  # what is left of the film stays
     d = sim.diagnostics()
     assert d["liquid_volume"] + d["droplet_volume"] == pytest.approx(volume, rel=1e-12)
