@@ -303,12 +303,12 @@ class Simulation:
                 self.params.kernel.code)
         nb = surface.neighbors
         moment, coverage = edge_moments(nb.offsets, nb.indices, state.positions,
-                                           state.volumes, state.thickness, *args)
+                                        state.volumes, state.thickness, *args)
         ghosts = surface.ghosts
         if ghosts is not None:
             g = ghosts.sources
             m2, c2 = edge_moments(ghosts.neighbors.offsets, ghosts.neighbors.indices,
-                                     ghosts.positions, ghosts.volumes, state.thickness[g], *args)
+                                  ghosts.positions, ghosts.volumes, state.thickness[g], *args)
             moment += m2
             coverage += c2
         self._coverage = coverage
@@ -600,8 +600,8 @@ class Simulation:
             opened |= thin
             events["ruptured_particles"] += int(opened.sum())
             nb = surface.neighbors
-            free_neighbors, _ = neighbourhood_stats(nb.offsets, nb.indices,
-                                                          state.positions, free)
+            free_neighbors, _ = neighbourhood_stats(nb.offsets, nb.indices, state.positions,
+                                                    free)
             lonely = free & ~convert & (free_neighbors - 1 < t.min_neighbors)
             edge = f["edge"]
             interior = edge == 0.0
@@ -615,15 +615,15 @@ class Simulation:
             convert |= opened | shed
             if not convert.any():
                 break
-            # a closed film with a hole holds no gas any more
             if convert.all():  # no film is left: its largest particle stays, frozen
                 convert[int(np.argmax(state.volumes))] = False
                 events["film_gone"] = 1
+            # a closed film with a hole holds no gas any more
             holes = convert & (surface.neighbor_counts - 1 >= t.min_neighbors)
             kept = [g for g in gases if not holes[g.particles].any()]
             events["gas_released"] += len(gases) - len(kept)
             state, drops, origin = to_droplets(state, drops, convert)
-            gases = self._remap_gases(kept, origin, convert.size)
+            gases = self._remap_gases(kept, origin, convert.size, events)
             surface = self._geometry(state, step, strict=False)
             if events.get("film_gone"):
                 return state, surface, drops, []
@@ -666,7 +666,7 @@ class Simulation:
                 events["merged"] += result.merged
                 origin = result.origin.copy()
                 origin[origin < 0] = result.merged_pairs[:, 0]
-                gases = self._remap_gases(gases, origin, state.count)
+                gases = self._remap_gases(gases, origin, state.count, events)
                 state = result.state
         if captured or events["inserted"] or events["merged"]:
             surface = self._geometry(state, step, strict=False)
@@ -674,15 +674,19 @@ class Simulation:
         return state, surface, drops, gases
 
     @staticmethod
-    def _remap_gases(gases, origin: np.ndarray, old_count: int):
+    def _remap_gases(gases, origin: np.ndarray, old_count: int, events: dict):
         """The gases with their particle indices renumbered: new particle k belongs to a gas
-        when the old particle it comes from (``origin[k]``) did."""
+        when the old particle it comes from (``origin[k]``) did. A gas left with fewer than 4
+        particles is released (counted in ``events``)."""
         remapped = []
         for gas in gases:
             member = np.zeros(old_count, dtype=bool)
             member[gas.particles] = True
             idx = np.flatnonzero(member[origin])
-            remapped.append(dataclasses.replace(gas, particles=idx))
+            if idx.size >= 4:
+                remapped.append(dataclasses.replace(gas, particles=idx))
+            else:
+                events["gas_released"] += 1
         return remapped
 
     def _resolve_wires(self, state: FilmState) -> list[tuple[np.ndarray, np.ndarray, Motion]]:
