@@ -133,3 +133,15 @@ def test_viewer_controls_offscreen(run_folder, tmp_path):
     finally:
         ps.clear_user_callback()
         ps.remove_all_structures()
+
+
+def test_screenshot_shows_the_droplets(tmp_path):
+    folder = tmp_path / "burst"
+    run(load_scene("bubble_burst", {"output.frame_time": 5e-4}), folder, 3)  # rupture at 0.5 ms
+    with_drops = load(screenshot_run(folder, 3, tmp_path / "drops.png", size=(400, 300)))
+    for path in (folder / "frames").glob("droplets_*.vtp"):
+        path.unlink()  # the same frame as a run written before droplets
+    without = load(screenshot_run(folder, 3, tmp_path / "none.png", size=(400, 300)))
+    changed = np.abs(with_drops - without).sum(axis=-1) > 30
+    assert changed.any()  # the droplets are drawn
+    assert 0.8 < film_fraction(without) / film_fraction(with_drops) <= 1.0  # the film too

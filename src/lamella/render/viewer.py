@@ -5,7 +5,8 @@ radius ``0.6 sqrt(area)``), a frame slider and a choice of colouring: the interf
 of the film (per particle, at the angle between its normal and its line of sight to the camera,
 recomputed whenever the camera moves) or any per-particle attribute of the frames as a
 Polyscope scalar quantity with a colour map (vectors by their magnitude, integer attributes
-such as ``kind`` as categories).
+such as ``kind`` as categories). The frame's droplets (``droplets_NNNNN.vtp``), when there are
+any, are a second point cloud of shaded spheres of their radii.
 
 ``screenshot_run(RUN_DIR, frame, PATH)`` draws the same scene offscreen (OpenGL through EGL:
 no display, no GPU needed; Mesa's software rasteriser does) and writes a PNG, for tests and
@@ -47,7 +48,7 @@ import numpy as np
 
 from lamella.io.atomic import atomic_path
 from lamella.io.vtk import read_pvd, read_vtp
-from lamella.render.frames import RenderError, interference_colors
+from lamella.render.frames import RenderError, frame_droplets, interference_colors
 from lamella.render.preview import AMBIENT, BACKGROUND, Camera
 
 __all__ = ["INTERFERENCE", "screenshot_run", "view_run"]
@@ -59,6 +60,8 @@ RADIUS_SCALE = 0.6  # sphere radius per sqrt(particle area): neighbouring sphere
 WINDOW_PULLBACK = 1.4  # the window's home camera, this much farther than the screenshots'
 CACHED_FRAMES = 16  # frames kept in memory by the viewer
 FILM = "film"  # the point cloud's name in Polyscope
+DROPLETS = "droplets"  # the droplets' point cloud (spheres of their radius)
+DROPLET_COLOR = (0.72, 0.80, 0.86)  # water-like light blue-grey, as in the preview renderer
 SYSTEM_PACKAGES = "libx11-6 libegl1 libegl-mesa0 libgl1-mesa-dri"
 """Debian / Ubuntu packages that give Polyscope an OpenGL 3.3 context without a GPU (Mesa)."""
 
@@ -74,6 +77,7 @@ class _Frame:
     time: float
     positions: np.ndarray
     data: dict[str, np.ndarray]
+    droplets: tuple[np.ndarray, np.ndarray] | None = None  # centres (M, 3), radii (M,), m
 
 
 class _Run:
@@ -126,7 +130,8 @@ class _Run:
         data = {name: np.asarray(values) for name, values in point_data.items()
                 if np.asarray(values).shape[:1] == (count,)
                 and np.asarray(values).dtype.kind in "fiub"}
-        frame = _Frame(time_s, np.asarray(positions, dtype=np.float64), data)
+        frame = _Frame(time_s, np.asarray(positions, dtype=np.float64), data,
+                       frame_droplets(path))
         self._cache[index] = frame
         while len(self._cache) > CACHED_FRAMES:
             self._cache.popitem(last=False)
@@ -339,7 +344,23 @@ def _draw(ps: ModuleType, frame: _Frame, color_by: str | None, *,
             lo, hi = value_range
             options["vminmax"] = (lo, hi if hi > lo else lo + max(abs(lo), 1.0) * 1e-9)
         cloud.add_scalar_quantity(label, values, datatype=datatype, **options)
+    _draw_droplets(ps, frame)
     return cloud
+
+
+def _draw_droplets(ps: ModuleType, frame: _Frame) -> None:
+    """The frame's droplets as the point cloud DROPLETS, one shaded sphere of its radius each
+    (none: the cloud is removed)."""
+    if ps.has_point_cloud(DROPLETS):
+        ps.remove_point_cloud(DROPLETS)
+    if frame.droplets is None or len(frame.droplets[0]) == 0:
+        return
+    centres, radii = frame.droplets
+    drops = ps.register_point_cloud(DROPLETS, centres)
+    drops.add_scalar_quantity("radius", radii)
+    drops.set_point_radius_quantity("radius", autoscale=False)
+    drops.set_color(DROPLET_COLOR)
+    drops.set_material("clay")
 
 
 # ----------------------------------------------------------------------------------------------
