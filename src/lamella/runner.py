@@ -139,7 +139,6 @@ def save_checkpoint(path: Path, sim: Simulation, frame: int, scene_hash: str) ->
     # the fields of the step's last geometry: the advected thickness was rescaled after it
     # (match_volume), so recomputing them on load would not give the same bits
     arrays.update({f"field_{name}": value for name, value in sim._fields.items()})
-    arrays["field_coverage"] = sim._coverage
     meta = json.dumps(_jsonable({
         "format": CHECKPOINT_FORMAT, "lamella": _version(), "scene_hash": scene_hash,
         "frame": frame, "time": sim.time.hex(), "steps": sim.steps, "dt": sim.dt.hex(),
@@ -213,7 +212,6 @@ def load_checkpoint(path: Path, sim: Simulation, scene_hash: str) -> int:
     sim._surface = sim._geometry(state, meta["steps"], strict=not sim.topology.enabled)
     saved = {name[6:]: contents[name] for name in contents if name.startswith("field_")}
     if saved:  # exactly the fields the saved simulation would have stepped with
-        sim._coverage = saved.pop("coverage")
         sim._fields = {**sim._fields, **saved}
     sim.state, sim._wire, sim.gas, sim.droplets = state, wire, gas, droplets
     sim.time = float.fromhex(meta["time"])
@@ -233,7 +231,6 @@ def load_checkpoint(path: Path, sim: Simulation, scene_hash: str) -> int:
 def _snapshot(sim: Simulation) -> dict:
     """What a checkpoint needs of ``sim`` at a frame's end, in memory."""
     return {"state": sim.state.copy(), "surface": sim._surface, "fields": sim._fields,
-            "coverage": sim._coverage,
             "droplets": sim.droplets.copy(), "wire": sim._wire.copy(),
             "time": sim.time, "steps": sim.steps, "dt": sim.dt, "dt_bound": sim.dt_bound,
             "last_acceleration": sim._last_acceleration, "events": dict(sim.events),
@@ -243,7 +240,6 @@ def _snapshot(sim: Simulation) -> dict:
 
 def _restore_snapshot(sim: Simulation, snap: dict) -> None:
     sim.state, sim._surface, sim._fields = snap["state"], snap["surface"], snap["fields"]
-    sim._coverage = snap["coverage"]
     sim.droplets, sim._wire = snap["droplets"], snap["wire"]
     sim.time, sim.steps, sim.dt, sim.dt_bound = snap["time"], snap["steps"], snap["dt"], \
         snap["dt_bound"]
@@ -326,8 +322,6 @@ def _params_json(sim: Simulation) -> dict:
 def _diag_json(sim: Simulation) -> dict:
     d = sim.diagnostics()
     d["momentum"] = list(d["momentum"])
-    d.setdefault("droplet_count", sim.droplets.count)
-    d.setdefault("droplet_volume", float(sim.droplets.volumes.sum()))  # m^3
     return _jsonable(d)
 
 

@@ -261,9 +261,9 @@ class Simulation:
                                   "is 0 (the particle left the film)")
         defects |= lonely
         thickness = surface.thickness()
-        edge, inward = self._edges(surface, state)
+        edge, inward, coverage = self._edges(surface, state)
         if edge.any():  # the kernel sum misses the support beyond a free edge
-            thickness = thickness / (1.0 - edge * (1.0 - np.clip(self._coverage, 0.3, 1.0)))
+            thickness = thickness / (1.0 - edge * (1.0 - np.clip(coverage, 0.3, 1.0)))
         areas = state.volumes / thickness
         concentration = state.surfactant_amount / areas
         if p.equation_of_state is EquationOfState.LANGMUIR:
@@ -296,9 +296,10 @@ class Simulation:
         }
         return surface
 
-    def _edges(self, surface: PointSurface, state: FilmState) -> tuple[np.ndarray, np.ndarray]:
-        """Edge weight (N,) and unit direction into the film (N, 3) of every particle
-        (``topology.edges``); sets ``_coverage``."""
+    def _edges(self, surface: PointSurface, state: FilmState
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Edge weight (N,), unit direction into the film (N, 3) and kernel coverage (N,) of
+        every particle (``topology.edges``)."""
         args = (state.positions, surface.tangent1, surface.tangent2, surface.support_radius,
                 self.params.kernel.code)
         nb = surface.neighbors
@@ -311,12 +312,11 @@ class Simulation:
                                   ghosts.positions, ghosts.volumes, state.thickness[g], *args)
             moment += m2
             coverage += c2
-        self._coverage = coverage
         weight = edge_weight(moment, coverage, surface.support_radius)
         weight[self._wire_mask(state)] = 0.0
         length = np.sqrt((moment**2).sum(axis=1))
         inward = moment / np.where(length > 0.0, length, 1.0)[:, None]
-        return weight, inward
+        return weight, inward, coverage
 
     @staticmethod
     def _wire_mask(state: FilmState) -> np.ndarray:
@@ -600,8 +600,8 @@ class Simulation:
             opened |= thin
             events["ruptured_particles"] += int(opened.sum())
             nb = surface.neighbors
-            free_neighbors, _ = neighbourhood_stats(nb.offsets, nb.indices, state.positions,
-                                                    free)
+            free_neighbors, nearest = neighbourhood_stats(nb.offsets, nb.indices,
+                                                          state.positions, free)
             lonely = free & ~convert & (free_neighbors - 1 < t.min_neighbors)
             edge = f["edge"]
             interior = edge == 0.0
@@ -623,6 +623,7 @@ class Simulation:
             kept = [g for g in gases if not holes[g.particles].any()]
             events["gas_released"] += len(gases) - len(kept)
             state, drops, origin = to_droplets(state, drops, convert)
+            nearest = None  # of the particles before the conversion
             gases = self._remap_gases(kept, origin, convert.size, events)
             surface = self._geometry(state, step, strict=False)
             if events.get("film_gone"):
@@ -649,11 +650,12 @@ class Simulation:
         areas = np.where(self._fields["edge"] > 0.0,
                          np.minimum(self._fields["areas"], self.spacing**2),
                          self._fields["areas"])
+        if nearest is None:  # drips and captures move no particle: only conversions do
+            nearest = neighbourhood_stats(surface.neighbors.offsets, surface.neighbors.indices,
+                                          state.positions, ~self._wire_mask(state))[1]
         if step % t.resample_every == 0 and (
                 (areas > (t.split_factor * self.spacing) ** 2).any()
-                or (neighbourhood_stats(surface.neighbors.offsets, surface.neighbors.indices,
-                                        state.positions, ~self._wire_mask(state))[1]
-                    < t.merge_factor * self.spacing).any()):
+                or (nearest < t.merge_factor * self.spacing).any()):
             try:
                 result = resample(state, areas, self.spacing,
                                   split_factor=t.split_factor, merge_factor=t.merge_factor,

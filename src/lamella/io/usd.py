@@ -129,6 +129,13 @@ def _widths(value: object, count: int) -> np.ndarray:
     return width
 
 
+def _time_code(frame: object) -> Usd.TimeCode:
+    """The time code of frame number ``frame`` (an int), else ValueError naming ``frame``."""
+    if not isinstance(frame, numbers.Integral) or isinstance(frame, bool):
+        raise ValueError(f"frame: must be an int, got {frame!r}")
+    return Usd.TimeCode(float(frame))
+
+
 def _check_types(api: UsdGeom.PrimvarsAPI, values: list) -> None:
     """ValueError if a primvar the file holds already has another type than this frame's."""
     for name, type_name, _ in values:
@@ -265,9 +272,7 @@ class UsdPointsWriter:
         Raises:
             ValueError: a shape, value, type or name is wrong (the message names it).
         """
-        if not isinstance(frame, numbers.Integral) or isinstance(frame, bool):
-            raise ValueError(f"frame: must be an int, got {frame!r}")
-        time = Usd.TimeCode(float(frame))
+        time = _time_code(frame)
         points = _vectors("positions", positions, None)
         n = len(points)
         normal = _vectors("normals", normals, n)
@@ -320,9 +325,7 @@ class UsdPointsWriter:
         Raises:
             ValueError: a shape, value, type, index or name is wrong (the message names it).
         """
-        if not isinstance(frame, numbers.Integral) or isinstance(frame, bool):
-            raise ValueError(f"frame: must be an int, got {frame!r}")
-        time = Usd.TimeCode(float(frame))
+        time = _time_code(frame)
         points = _vectors("positions", positions, None)
         n = len(points)
         faces = _triangles(triangles, n)
@@ -385,9 +388,7 @@ class UsdPointsWriter:
         Raises:
             ValueError: a shape, value, type or name is wrong (the message names it).
         """
-        if not isinstance(frame, numbers.Integral) or isinstance(frame, bool):
-            raise ValueError(f"frame: must be an int, got {frame!r}")
-        time = Usd.TimeCode(float(frame))
+        time = _time_code(frame)
         points = _vectors("positions", positions, None)
         m = len(points)
         velocity = _vectors("velocities", velocities, m)

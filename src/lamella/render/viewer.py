@@ -49,7 +49,7 @@ import numpy as np
 from lamella.io.atomic import atomic_path
 from lamella.io.vtk import read_pvd, read_vtp
 from lamella.render.frames import RenderError, frame_droplets, interference_colors
-from lamella.render.preview import AMBIENT, BACKGROUND, Camera
+from lamella.render.preview import AMBIENT, BACKGROUND, DROPLET_COLOR, Camera
 
 __all__ = ["INTERFERENCE", "screenshot_run", "view_run"]
 
@@ -61,7 +61,6 @@ WINDOW_PULLBACK = 1.4  # the window's home camera, this much farther than the sc
 CACHED_FRAMES = 16  # frames kept in memory by the viewer
 FILM = "film"  # the point cloud's name in Polyscope
 DROPLETS = "droplets"  # the droplets' point cloud (spheres of their radius)
-DROPLET_COLOR = (0.72, 0.80, 0.86)  # water-like light blue-grey, as in the preview renderer
 SYSTEM_PACKAGES = "libx11-6 libegl1 libegl-mesa0 libgl1-mesa-dri"
 """Debian / Ubuntu packages that give Polyscope an OpenGL 3.3 context without a GPU (Mesa)."""
 
