@@ -8,8 +8,10 @@ is ~0 inside a film (lattice or disordered) and grows where the support is cut o
 edge; the rims' mirror ghosts complete the support at wires, so a film on a wire has no edge
 there. The coverage c_i = sum_j A_j W_ij is ~1 inside and ~1/2 on an edge.
 
-The edge weight w_i = smoothstep((|m_i| - EDGE_LOW) / (EDGE_HIGH - EDGE_LOW)) is exactly 0 in
-the interior, so nothing below acts on a film without free edges.
+The edge weight w_i = smoothstep((|m_i| - EDGE_LOW) / (EDGE_HIGH - EDGE_LOW)) is exactly 0
+inside a lattice or a mildly disordered film, so nothing below acts on a film without free
+edges; on a 0.2 dx jitter a few interior particles in a thousand get weights of a few per cent
+(tests/operators/test_edges.py).
 
 Edge tension (docs/design/topology.md): the film's tangential force is the pair form of the 2-D
 pressure P = 2 (gamma_max - gamma) + p_b (``physics.marangoni``): the real stress 2 gamma minus
@@ -42,7 +44,8 @@ from lamella.kernels import kernel_gradient, kernel_value
 __all__ = ["EDGE_HIGH", "EDGE_LOW", "edge_moments", "edge_weight", "shock_viscosity_acceleration"]
 
 EDGE_LOW = 0.04
-"""|m_i| below which a particle is interior (w = 0); a 0.2 dx jittered interior stays below."""
+"""|m_i| below which a particle is interior (w = 0): a lattice's interior is at 2e-4, a 0.2 dx
+jittered one at most 0.045 (a few particles in a thousand above this)."""
 EDGE_HIGH = 0.10
 """|m_i| above which a particle is an edge particle (w = 1)."""
 
