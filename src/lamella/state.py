@@ -1,11 +1,16 @@
-"""Particle state of a film: structure-of-arrays, float64, exactly what a checkpoint holds.
+"""The state of a simulation: exactly what a checkpoint holds.
 
-Derived quantities (areas, the second tangent, neighbour lists, curvature) are not stored; they
-are computed from this state (``areas`` and ``tangent2`` are properties).
+- ``FilmState``: the film's particles, structure-of-arrays, float64. Derived quantities (the
+  second tangent, neighbour lists, curvature) are not stored; they are computed from it
+  (``tangent2`` and ``areas`` are properties).
+- ``SimState``: the whole simulation at one instant: the film, the droplets, the gases, the
+  clock, the event counts, the random stream, and the one derived thing that must be stored for a
+  bit-exact resume (``SimState.fields``). ``lamella.io.checkpoint`` writes and reads it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -14,11 +19,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from lamella._validate import as_array, require_finite
+from lamella.droplets import DropletState
+from lamella.physics.gas import EnclosedGas
 
 if TYPE_CHECKING:
     from lamella.boundary import Rim
+    from lamella.workspace import Fields
 
-__all__ = ["FilmState", "ParticleFlag"]
+__all__ = ["Clock", "FilmState", "ParticleFlag", "SimState"]
 
 
 class ParticleFlag(enum.IntFlag):
@@ -222,3 +230,63 @@ def _require_unit(name: str, vectors: np.ndarray) -> None:
             f"{name}: particle {i} has length {np.linalg.norm(vectors[i]):.6g}; "
             f"allowed: unit vectors (within {UNIT_TOLERANCE})"
         )
+
+
+@dataclass(eq=False)
+class Clock:
+    """Where the simulation is in time.
+
+    Attributes:
+        time: simulated time, s.
+        steps: steps taken since t = 0.
+        dt: the last step's time step, s (0 before the first).
+        dt_bound: the name of the bound that set it ('flexural', 'max_dt', 'given', ...).
+        last_acceleration: the largest |a| of the free particles in the last step, m/s^2 (the
+            'force' bound of the next dt).
+    """
+
+    time: float = 0.0
+    steps: int = 0
+    dt: float = 0.0
+    dt_bound: str = ""
+    last_acceleration: float = 0.0
+
+
+@dataclass(eq=False)
+class SimState:
+    """A simulation at one instant: exactly what a checkpoint holds, and nothing else.
+
+    Attributes:
+        film: the film's particles.
+        droplets: the liquid that has left the film.
+        gases: the gas enclosed by each closed film (indices into the film's particles).
+        clock: time, steps, the last dt and its bound.
+        events: counts of what happened (``Simulation.events`` names them).
+        rng: the random stream of stochastic scene forces.
+        film_gone: the whole film has turned into droplets (steps move only the droplets).
+        fields: the derived fields of the last geometry (``lamella.workspace.Fields``). They
+            are stored, although derived, because the advected thickness (``film.thickness``)
+            is rescaled after the geometry that measured them (``match_volume``): recomputing
+            them from the rescaled film would not give the same bits, and a resumed run must
+            equal an uninterrupted one. Everything else derived (neighbours, frames,
+            curvature fit) is recomputed from ``film``.
+    """
+
+    film: FilmState
+    droplets: DropletState = field(default_factory=DropletState.empty)
+    gases: list[EnclosedGas] = field(default_factory=list)
+    clock: Clock = field(default_factory=Clock)
+    events: dict[str, int] = field(default_factory=dict)
+    rng: np.random.Generator = field(default_factory=np.random.default_rng)
+    film_gone: bool = False
+    fields: Fields | None = None
+
+    def copy(self) -> SimState:
+        """A deep copy (the fields are never written to in place and are shared)."""
+        rng = np.random.default_rng()
+        rng.bit_generator.state = self.rng.bit_generator.state
+        return SimState(
+            film=self.film.copy(), droplets=self.droplets.copy(),
+            gases=[dataclasses.replace(g, particles=g.particles.copy()) for g in self.gases],
+            clock=dataclasses.replace(self.clock), events=dict(self.events), rng=rng,
+            film_gone=self.film_gone, fields=self.fields)

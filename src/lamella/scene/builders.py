@@ -30,13 +30,15 @@ from lamella.physics.external import Poke
 from lamella.physics.surfactant import EquationOfState, elasticity, surface_tension
 from lamella.scene.load import SceneError
 from lamella.scene.schema import Scene
-from lamella.solver import Boundaries, Simulation, Wire
+from lamella.model import Boundaries, Model, Wire
+from lamella.solver import Simulation
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import PointSurface
+from lamella.terms import Hyperviscosity, Marangoni, Term, Viscosity, default_terms
 from lamella.topology.params import Rupture, TopologyParameters
 
-__all__ = ["build_parameters", "build_ruptures", "build_simulation", "build_state",
-           "build_topology", "scene_problems"]
+__all__ = ["build_model", "build_parameters", "build_ruptures", "build_simulation",
+           "build_state", "build_terms", "build_topology", "scene_problems"]
 
 
 def _sampled(scene: Scene) -> FilmState:
@@ -150,12 +152,19 @@ def build_parameters(scene: Scene) -> FilmParameters:
         temperature=s.temperature, saturation_concentration=s.saturation_concentration,
         surface_diffusivity=s.diffusivity, gravity=scene.forces.gravity,
         air_added_mass=air_added_mass_of(scene), kernel=solver.kernel,
-        support_factor=solver.support_factor, marangoni_form=solver.marangoni_form,
-        background_pressure=solver.background_pressure, hyperviscosity=solver.hyperviscosity,
-        xsph=solver.xsph, artificial_viscosity=solver.artificial_viscosity,
+        support_factor=solver.support_factor, xsph=solver.xsph,
         thickness_blend_rate=solver.thickness_blend_rate, courant=solver.courant,
         max_dt=solver.max_dt, max_speed=solver.max_speed,
     )
+
+
+def build_terms(scene: Scene) -> tuple[Term, ...]:
+    """The force group of the scene."""
+    solver = scene.solver
+    return default_terms(
+        Marangoni(form=solver.marangoni_form, background_pressure=solver.background_pressure),
+        Viscosity(artificial_viscosity=solver.artificial_viscosity),
+        Hyperviscosity(factor=solver.hyperviscosity))
 
 
 def _motion(spec):
@@ -254,6 +263,13 @@ def scene_problems(scene: Scene, state: FilmState | None = None) -> list[str]:
     return problems
 
 
+def build_model(scene: Scene, state: FilmState) -> Model:
+    """The ``Model`` of ``scene`` whose film at t = 0 is ``state`` (``build_state``)."""
+    return Model.build(state, build_parameters(scene), _boundaries(scene, state),
+                       terms=build_terms(scene), topology=build_topology(scene),
+                       ruptures=build_ruptures(scene))
+
+
 def build_simulation(scene: Scene) -> Simulation:
     """The Simulation of ``scene`` at t = 0 (after the scene's relaxation run, if any).
 
@@ -262,13 +278,11 @@ def build_simulation(scene: Scene) -> Simulation:
     problems = scene_problems(scene, state)
     if problems:
         raise SceneError("\n".join(problems))
-    sim = Simulation(
-        state, build_parameters(scene), _boundaries(scene, state),
-        enclosed="all" if scene.gas.enclosed else (),
+    model = build_model(scene, state)
+    sim = Simulation.from_model(
+        model, state, enclosed="all" if scene.gas.enclosed else (),
         outside_pressure=scene.gas.outside_pressure, adiabatic_index=scene.gas.adiabatic_index,
-        gas_reference=scene.gas.reference_point, seed=scene.geometry.seed,
-        topology=build_topology(scene), ruptures=build_ruptures(scene),
-    )
+        gas_reference=scene.gas.reference_point, seed=scene.geometry.seed)
     if scene.solver.relax_time > 0.0:
         sim.relax(scene.solver.relax_time, scene.solver.relax_damping_time)
     return sim

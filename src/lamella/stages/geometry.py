@@ -1,0 +1,89 @@
+"""Geometry stage: the ``Workspace`` of a film, a pure function of the film (and the model).
+
+The surface (neighbours, oriented frames, tangential filter; ``PointSurface``), the thickness
+from the particle distribution (rim-compensated, and divided by the kernel coverage on free
+edges), the areas A = V / h, the mean curvature, the surfactant concentration Gamma = s / A, the
+tension gamma(Gamma), the free-edge weights and directions (``topology.edges``) and the defects.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lamella.errors import SimulationError
+from lamella.model import Model, wire_mask
+from lamella.physics.surfactant import EquationOfState, surface_tension
+from lamella.state import FilmState
+from lamella.surface import PointSurface
+from lamella.topology.edges import edge_moments, edge_weight
+from lamella.workspace import Fields, Workspace
+
+__all__ = ["edges", "geometry"]
+
+
+def geometry(model: Model, film: FilmState, step: int, *, strict: bool = True) -> Workspace:
+    """The workspace of ``film``. A particle without neighbours, a concentration at the
+    Langmuir saturation or a tension <= 0 raise ``SimulationError`` for ``step``; with ``strict``
+    False such particles are listed in ``Fields.defects`` instead, for the topology stage to
+    turn into droplets (liquid that has left the film or piled up beyond what a film particle
+    represents)."""
+    p = model.params
+    surface = PointSurface(film, model.support_radius, kernel=p.kernel)
+    wire = wire_mask(film)
+    defects = np.zeros(film.count, dtype=bool)
+    lonely = surface.neighbor_counts <= 1
+    if lonely.any() and strict:
+        raise SimulationError(step, "neighbour count", int(np.flatnonzero(lonely)[0]),
+                              "is 0 (the particle left the film)")
+    defects |= lonely
+    thickness = surface.thickness()
+    weight, inward, coverage = edges(surface, film, wire, p.kernel.code)
+    if weight.any():  # the kernel sum misses the support beyond a free edge
+        thickness = thickness / (1.0 - weight * (1.0 - np.clip(coverage, 0.3, 1.0)))
+    areas = film.volumes / thickness
+    concentration = film.surfactant_amount / areas
+    if p.equation_of_state is EquationOfState.LANGMUIR:
+        over = concentration >= p.saturation_concentration
+        if over.any() and strict:
+            i = int(np.flatnonzero(over)[0])
+            raise SimulationError(step, "surfactant concentration", i,
+                                  f"is {concentration[i]:.4g} mol/m^2, at or above the "
+                                  f"Langmuir saturation {p.saturation_concentration:.4g}")
+        defects |= over
+        concentration = np.minimum(concentration, 0.999 * p.saturation_concentration)
+    tension = surface_tension(concentration, p.equation_of_state, p.tension_clean,
+                              p.temperature, p.saturation_concentration)
+    slack = ~(tension > 0.0)
+    if slack.any() and strict:
+        i = int(np.flatnonzero(slack)[0])
+        raise SimulationError(step, "surface tension", i,
+                              f"is {tension[i]:.4g} N/m at a concentration of "
+                              f"{concentration[i]:.4g} mol/m^2; allowed: > 0")
+    defects |= slack
+    fields = Fields(thickness=thickness, areas=areas, mean_curvature=surface.mean_curvature(),
+                    concentration=concentration, surface_tension=tension, edge_weight=weight,
+                    inward=inward, defects=defects)
+    return Workspace(surface=surface, fields=fields, wire=wire)
+
+
+def edges(surface: PointSurface, film: FilmState, wire: np.ndarray, kind: int
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Edge weight (N,), unit direction into the film (N, 3) and kernel coverage (N,) of every
+    particle (``topology.edges``); the rims' mirror ghosts count as neighbours, and wire
+    particles are never edges. ``kind``: the kernel code."""
+    args = (film.positions, surface.tangent1, surface.tangent2, surface.support_radius, kind)
+    nb = surface.neighbors
+    moment, coverage = edge_moments(nb.offsets, nb.indices, film.positions, film.volumes,
+                                    film.thickness, *args)
+    ghosts = surface.ghosts
+    if ghosts is not None:
+        g = ghosts.sources
+        m2, c2 = edge_moments(ghosts.neighbors.offsets, ghosts.neighbors.indices,
+                              ghosts.positions, ghosts.volumes, film.thickness[g], *args)
+        moment += m2
+        coverage += c2
+    weight = edge_weight(moment, coverage, surface.support_radius)
+    weight[wire] = 0.0
+    length = np.sqrt((moment**2).sum(axis=1))
+    inward = moment / np.where(length > 0.0, length, 1.0)[:, None]
+    return weight, inward, coverage

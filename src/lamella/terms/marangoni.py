@@ -1,0 +1,127 @@
+"""Marangoni force and the free-edge closure of its pair form.
+
+The tangential acceleration 2 grad_s(gamma) / (rho h), discretised in one of two forms
+(``MarangoniForm``):
+
+- symmetric (default): the momentum-conserving SPH pair form of the 2-D pressure
+  P = 2 (gamma_max - gamma) + p_b, a = -grad_s(P) / (rho h) (``physics.marangoni``). The
+  reference is the film's LARGEST tension gamma_max of the step, not gamma0: P >= p_b then, with a
+  mean close to p_b (the discrete form's spurious stiffness grows with the mean of P); a
+  constant reference has no gradient, so the force is the same. The rims' mirror ghosts take
+  part as sources. At free edges (``topology.edges``) the pair form's outward push of P is
+  cancelled and the edge's tension 2 gamma per edge length acts instead, with the rim's shock
+  viscosity.
+- corrected: 2 grad(gamma) / (rho h) with the corrected gradient (exact at rest, unstable on
+  disordered flat films, docs/design/dynamics.md).
+
+Bound 'marangoni': dx / sqrt((E_max + p_b) / (rho h_min)), the in-plane elastic wave.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from lamella._validate import parse_enum
+from lamella.parameters import parameter
+from lamella.physics.marangoni import pair_pressure_acceleration
+from lamella.physics.surfactant import elasticity
+from lamella.terms.base import Term
+from lamella.topology.edges import edge_traction, rows_subset, shock_viscosity_acceleration
+
+__all__ = ["Marangoni", "MarangoniForm"]
+
+
+class MarangoniForm(enum.Enum):
+    """How the tangential (Marangoni) force is discretised."""
+
+    SYMMETRIC = "symmetric"  # pair form of 2 (gamma_max - gamma) + p_b: conservative, regular
+    CORRECTED = "corrected"  # 2 grad(gamma) / (rho h), corrected gradient: exact at rest, but
+    # unstable on disordered flat films (docs/design/dynamics.md)
+
+
+@dataclass(frozen=True)
+class Marangoni(Term):
+    """The Marangoni force (see the module docstring), (N, 3) m/s^2."""
+
+    name = "marangoni"
+
+    form: MarangoniForm | str = parameter(
+        MarangoniForm.SYMMETRIC, unit="", scene="solver.marangoni_form",
+        description="'symmetric': the pair form of the 2-D pressure 2 (gamma_max - gamma) + "
+        "p_b (momentum-conserving, keeps particles regular); 'corrected': 2 grad(gamma) / "
+        "(rho h) with the corrected gradient (no spurious flow at rest, unstable on disordered "
+        "flat films).")
+    background_pressure: float = parameter(
+        0.01, unit="N/m", ge=0, scene="solver.background_pressure",
+        description="p_b: a constant 2-D pressure added to the tangential pair force; its "
+        "gradient is zero, it only keeps the particles regular.")
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "form", parse_enum(MarangoniForm, self.form, "marangoni_form"))
+        super().__post_init__()
+
+    def acceleration(self, model, state, ws):
+        p, film, surface = model.params, state.film, ws.surface
+        if self.form is MarangoniForm.CORRECTED:
+            rho_h = p.density * ws.thickness
+            return (2.0 / rho_h)[:, None] * surface.gradient(ws.surface_tension)
+        thickness, kind = ws.thickness, p.kernel.code
+        tension = ws.surface_tension
+        pressure = 2.0 * (tension.max() - tension) + self.background_pressure
+        nb = surface.neighbors
+        acc = pair_pressure_acceleration(
+            nb.offsets, nb.indices, film.positions, film.volumes, thickness, pressure,
+            film.positions, surface.tangent1, surface.tangent2, thickness, pressure, p.density,
+            surface.support_radius, kind)
+        ghosts = surface.ghosts
+        if ghosts is not None:
+            g = ghosts.sources
+            acc += pair_pressure_acceleration(
+                ghosts.neighbors.offsets, ghosts.neighbors.indices, ghosts.positions,
+                ghosts.volumes, thickness[g], pressure[g], film.positions, surface.tangent1,
+                surface.tangent2, thickness, pressure, p.density, surface.support_radius, kind)
+        acc += free_edge_acceleration(model, state, ws, pressure)
+        return acc
+
+    def dt_bounds(self, model, state, ws):
+        p = model.params
+        modulus = float(elasticity(ws.concentration, p.equation_of_state, p.temperature,
+                                   p.saturation_concentration).max()) + self.background_pressure
+        if modulus <= 0.0:
+            return {}
+        return {"marangoni": model.spacing / math.sqrt(
+            modulus / (p.density * ws.thickness.min()))}
+
+
+def free_edge_acceleration(model, state, ws, pressure: np.ndarray) -> np.ndarray:
+    """Tension on free edges and the rim's shock viscosity (``topology.edges``), (N, 3) m/s^2;
+    zero on films without free edges. ``pressure``: the pair form's 2-D pressure P, (N,) N/m."""
+    p, film, surface = model.params, state.film, ws.surface
+    weight = ws.edge_weight
+    rows = np.flatnonzero(weight > 0.0)
+    acc = np.zeros((film.count, 3))
+    if rows.size == 0:
+        return acc
+    thickness = ws.thickness
+    nb = surface.neighbors
+    offsets, indices = rows_subset(nb.offsets, nb.indices, rows)
+    # the pair form's push of a uniform pressure P_i on i: P_i x its push at P = 1
+    push = np.zeros((film.count, 3))
+    push[rows] = pressure[rows, None] * pair_pressure_acceleration(
+        offsets, indices, film.positions, film.volumes, thickness, np.ones(film.count),
+        film.positions[rows], surface.tangent1[rows], surface.tangent2[rows], thickness[rows],
+        np.ones(rows.size), p.density, surface.support_radius, p.kernel.code)
+    acc += edge_traction(weight, ws.inward, push, ws.surface_tension, thickness, ws.areas,
+                         p.density, conserve=not ws.wire.any())
+    alpha = model.topology.shock_viscosity
+    if alpha > 0.0:
+        signal = np.sqrt(2.0 * ws.surface_tension.max() / (p.density * thickness))
+        acc += shock_viscosity_acceleration(
+            nb.offsets, nb.indices, film.positions, film.velocities, surface.tangent1,
+            surface.tangent2, film.volumes, thickness, weight, signal, alpha,
+            0.5 * surface.support_radius, surface.support_radius, p.kernel.code)
+    return acc
