@@ -28,10 +28,10 @@ CORE_PASSES = ("neighbors", "frames", "tangential_filter", "thickness", "curvatu
 
 
 def measure(count: int, repeats: int) -> dict:
-    import numba
     import numpy as np
 
     from lamella import geometry, operators, sample
+    from lamella.backends.numba.threads import thread_count
     from lamella.kernels import KernelKind
     from lamella.neighbors import build_grid, self_neighbors, tangential_filter
     from lamella.operators import GradientForm, LaplacianForm
@@ -103,7 +103,7 @@ def measure(count: int, repeats: int) -> dict:
         "support_radius_m": support,
         "candidates_per_particle": float(out["candidates"].counts.mean()),
         "neighbors_per_particle": float(out["tangential"].counts.mean()),
-        "threads": numba.get_num_threads(),
+        "threads": thread_count(),
         "repeats": repeats,
         "ns_per_particle": ns,
         "core_ns_per_particle": sum(ns[name] for name in CORE_PASSES),

@@ -37,28 +37,28 @@ def bubble(count: int):
 
 
 def measure(count: int, steps: int) -> dict:
-    import numba
-
+    from lamella.backends.numba.threads import thread_count
     from lamella.params import FilmParameters
     from lamella.solver import STAGES, Simulation
 
     sim = Simulation(bubble(count), FilmParameters(), enclosed="all")
     for _ in range(2):
         sim.step()
-    walls, stages = [], {name: [] for name in STAGES}
+    names = [stage.__name__ for stage in STAGES]
+    walls, stages = [], {name: [] for name in names}
     for _ in range(steps):
         before = dict(sim.timings)
         start = time.perf_counter()
         sim.step()
         walls.append(time.perf_counter() - start)
-        for name in STAGES:
+        for name in names:
             stages[name].append(sim.timings[name] - before[name])
     n = sim.state.count
     us = statistics.median(walls) / n * 1e6
     return {
         "particles": n,
-        "neighbors_per_particle": float(sim._surface.neighbor_counts.mean()),
-        "threads": numba.get_num_threads(),
+        "neighbors_per_particle": float(sim.workspace.surface.neighbor_counts.mean()),
+        "threads": thread_count(),
         "steps_timed": steps,
         "us_per_particle_step": us,
         "s_per_step": statistics.median(walls),

@@ -9,7 +9,8 @@ from typing import TypeVar
 
 import numpy as np
 
-__all__ = ["as_array", "parse_enum", "positive", "require_finite"]
+__all__ = ["as_array", "as_triangles", "parse_enum", "positive", "require_finite",
+           "unit_normals"]
 
 E = TypeVar("E", bound=enum.Enum)
 
@@ -79,3 +80,49 @@ def parse_enum(enum_type: type[E], value: object, name: str) -> E:
     except ValueError:
         allowed = ", ".join(repr(member.value) for member in enum_type)
         raise ValueError(f"{name}: {value!r}; allowed: {allowed}") from None
+
+
+def as_triangles(name: str, value: object, n_vertices: int | None = None) -> np.ndarray:
+    """``value`` as (T, 3) int64 vertex indices of triangles (integral floats accepted; an empty
+    input gives (0, 3)), each row of three different indices >= 0 and below ``n_vertices`` if
+    given, else ValueError naming ``name``."""
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: cannot be read as an integer array ({exc})") from None
+    if array.size == 0:
+        array = array.reshape(0, 3)
+    if array.ndim != 2 or array.shape[1] != 3:
+        raise ValueError(f"{name}: shape {array.shape}; allowed: (T, 3)")
+    if array.dtype.kind not in "iu":
+        if array.dtype.kind == "f" and np.all(np.isfinite(array)) and np.all(
+                array == np.round(array)):
+            array = array.astype(np.int64)
+        else:
+            raise ValueError(f"{name}: dtype {array.dtype}; allowed: integer vertex indices")
+    array = array.astype(np.int64)
+    if array.size:
+        if array.min() < 0:
+            raise ValueError(f"{name}: negative vertex index {int(array.min())}")
+        if n_vertices is not None and array.max() >= n_vertices:
+            raise ValueError(
+                f"{name}: vertex index {int(array.max())} out of range for {n_vertices} "
+                "vertices"
+            )
+        degenerate = (array[:, 0] == array[:, 1]) | (array[:, 1] == array[:, 2]) | (
+            array[:, 2] == array[:, 0])
+        if degenerate.any():
+            raise ValueError(
+                f"{name}: row {int(np.flatnonzero(degenerate)[0])} repeats a vertex"
+            )
+    return array
+
+
+def unit_normals(name: str, normals: np.ndarray) -> np.ndarray:
+    """The (N, 3) float rows of ``normals`` scaled to unit length, else ValueError naming
+    ``name`` and the first zero row."""
+    length = np.linalg.norm(normals, axis=1)
+    if length.size and length.min() <= 0.0:
+        i = int(np.argmin(length))
+        raise ValueError(f"{name}: particle {i} has a zero normal; allowed: non-zero vectors")
+    return normals / length[:, None]

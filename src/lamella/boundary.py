@@ -12,17 +12,20 @@ edge). Ghosts only enter the thickness sum; they carry no state.
 Polygon rims mirror across every edge whose line passes within the support radius (the image
 method), and point-reflect through each vertex: exact on a lattice for convex polygons with right
 angles (squares, rectangles), approximate at other corners.
+
+Units: positions and distances in m, volumes in m^3, velocities in m/s, curvature in 1/m. The
+Numba kernel of the polygon ghosts lives in ``lamella.backends.numba.boundary``; the rest is
+NumPy.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from lamella._validate import as_array, positive, require_finite
+from lamella.backends.numba.boundary import polygon_ghosts
 
 __all__ = ["BoxObstacle", "CircleRim", "Fixed", "Obstacle", "PlaneObstacle", "PolygonRim", "Rim",
            "Rotation", "ScriptedPath", "SphereObstacle", "Translation", "mirror_ghosts"]
@@ -94,66 +97,6 @@ class PolygonRim:
 Rim = CircleRim | PolygonRim
 
 
-@njit(cache=True, inline="always")
-def _edge_foot(positions, i, vertices, a, b):
-    """Parameter t along the line from vertex a to vertex b of particle i's foot point, the
-    distance to the line, and the foot point (x, y, z)."""
-    ax, ay, az = vertices[a, 0], vertices[a, 1], vertices[a, 2]
-    bx, by, bz = vertices[b, 0] - ax, vertices[b, 1] - ay, vertices[b, 2] - az
-    px, py, pz = positions[i, 0] - ax, positions[i, 1] - ay, positions[i, 2] - az
-    t = (px * bx + py * by + pz * bz) / (bx * bx + by * by + bz * bz)
-    fx, fy, fz = ax + t * bx, ay + t * by, az + t * bz
-    dx, dy, dz = fx - positions[i, 0], fy - positions[i, 1], fz - positions[i, 2]
-    return t, math.sqrt(dx * dx + dy * dy + dz * dz), fx, fy, fz
-
-
-@njit(cache=True)
-def _polygon_ghosts(positions, volumes, vertices, closed, support_radius, on_wire):
-    """Image-method ghosts of a polygon wire (see ``mirror_ghosts``): count, then fill. An open
-    polyline has no closing edge and no corner ghosts at its two ends."""
-    n = positions.shape[0]
-    count = vertices.shape[0]
-    edges = count if closed else count - 1
-    total = 0
-    x = np.empty((0, 3))
-    v = np.empty(0)
-    src = np.empty(0, dtype=np.int64)
-    for fill in (False, True):
-        if fill:
-            x = np.empty((total, 3))
-            v = np.empty(total)
-            src = np.empty(total, dtype=np.int64)
-            total = 0
-        for i in range(n):
-            for k in range(count):
-                t = d = fx = fy = fz = 0.0
-                if k < edges:
-                    t, d, fx, fy, fz = _edge_foot(positions, i, vertices, k, (k + 1) % count)
-                if k < edges and 0.0 <= t <= 1.0 and on_wire < d < support_radius:
-                    if fill:
-                        x[total, 0] = 2.0 * fx - positions[i, 0]
-                        x[total, 1] = 2.0 * fy - positions[i, 1]
-                        x[total, 2] = 2.0 * fz - positions[i, 2]
-                        v[total] = volumes[i]
-                        src[total] = i
-                    total += 1
-                if d <= on_wire or (not closed and k == 0):
-                    continue
-                _, d_before, _, _, _ = _edge_foot(positions, i, vertices, (k - 1) % count, k)
-                cx = positions[i, 0] - vertices[k, 0]
-                cy = positions[i, 1] - vertices[k, 1]
-                cz = positions[i, 2] - vertices[k, 2]
-                if d_before > on_wire and cx * cx + cy * cy + cz * cz < support_radius**2:
-                    if fill:
-                        x[total, 0] = vertices[k, 0] - cx
-                        x[total, 1] = vertices[k, 1] - cy
-                        x[total, 2] = vertices[k, 2] - cz
-                        v[total] = volumes[i]
-                        src[total] = i
-                    total += 1
-    return x, v, src
-
-
 def mirror_ghosts(
     positions: np.ndarray,
     volumes: np.ndarray,
@@ -197,8 +140,8 @@ def mirror_ghosts(
             kd = geodesic * distance[near]
             add(near, nearest, (1.0 + kd) / np.maximum(1.0 - kd, _MIN_AREA_RATIO_DENOMINATOR))
             continue
-        x, v, src = _polygon_ghosts(positions, volumes, rim.vertices, rim.closed, support_radius,
-                                    on_wire)
+        x, v, src = polygon_ghosts(positions, volumes, rim.vertices, rim.closed, support_radius,
+                                   on_wire)
         ghost_x.append(x)
         ghost_v.append(v)
         source.append(src)

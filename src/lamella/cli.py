@@ -30,12 +30,11 @@ def _run(args: argparse.Namespace) -> int:
     from lamella.scene import load_scene
 
     if args.threads is not None:
-        import numba
+        from lamella.backends.numba.threads import max_threads, set_threads
 
-        if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
-            raise BadInput(f"--threads {args.threads}: allowed 1 to "
-                           f"{numba.config.NUMBA_NUM_THREADS}")
-        numba.set_num_threads(args.threads)
+        if not 1 <= args.threads <= max_threads():
+            raise BadInput(f"--threads {args.threads}: allowed 1 to {max_threads()}")
+        set_threads(args.threads)
     if args.frames is not None and args.frames < 1:
         raise BadInput(f"--frames {args.frames}: allowed >= 1")
     scene = load_scene(args.scene, _overrides(args.set))

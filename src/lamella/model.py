@@ -15,8 +15,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lamella.boundary import CircleRim, Fixed, Obstacle, PolygonRim, Rim, Rotation, \
-    ScriptedPath, Translation
+from lamella.boundary import (
+    CircleRim,
+    Fixed,
+    Obstacle,
+    PolygonRim,
+    Rim,
+    Rotation,
+    ScriptedPath,
+    Translation,
+)
 from lamella.params import FilmParameters
 from lamella.physics.external import ExternalForce
 from lamella.state import FilmState, ParticleFlag

@@ -108,7 +108,7 @@ def check(instance: Any) -> None:
             if not isinstance(value, bool | np.bool_):
                 raise ValueError(f"{f.name}: {value!r}; allowed: true or false")
             continue
-        if isinstance(value, enum.Enum | str | tuple):
+        if isinstance(f.default, enum.Enum | tuple):  # choices and vectors: parsed by the owner
             continue
         if bounds.integer:
             ok = isinstance(value, numbers.Integral) and not isinstance(value, bool) and \

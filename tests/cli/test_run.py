@@ -12,7 +12,9 @@ from vtk.util.numpy_support import vtk_to_numpy
 
 import lamella.runner as runner
 from lamella.cli import main
+from lamella.io import recorder
 from lamella.scene import load_scene
+from lamella.scene.builders import build_simulation
 from lamella.solver import Simulation
 
 FAST = {"output.frame_time": 5e-4, "geometry.spacing": 1.25e-3}  # 800 particles
@@ -156,7 +158,7 @@ def test_corrupted_checkpoint_is_refused(tmp_path, capsys, damage):
 
 
 def test_full_disk_keeps_the_last_complete_frame(tmp_path, monkeypatch, capsys):
-    real = runner.write_vtp
+    real = recorder.write_vtp  # the particle frames' writer (VtkFrameWriter)
     calls = {"n": 0}
 
     def full(path, *args, **kwargs):
@@ -165,7 +167,7 @@ def test_full_disk_keeps_the_last_complete_frame(tmp_path, monkeypatch, capsys):
             raise OSError(errno.ENOSPC, "No space left on device", str(path))
         return real(path, *args, **kwargs)
 
-    monkeypatch.setattr(runner, "write_vtp", full)
+    monkeypatch.setattr(recorder, "write_vtp", full)
     assert cli("--frames", "4", "--out", str(tmp_path / "run")) == 1
     err = capsys.readouterr().err
     assert "No space left on device" in err and "Traceback" not in err
@@ -173,9 +175,9 @@ def test_full_disk_keeps_the_last_complete_frame(tmp_path, monkeypatch, capsys):
     assert not (out / "frames" / "frame_00002.vtp").exists()
     points, _, _ = read_vtp(out / "frames" / "frame_00001.vtp")
     assert points.shape[1] == 3
-    sim = Simulation.from_scene(scene())
-    assert runner.load_checkpoint(out / "checkpoints" / "checkpoint_00000.npz", sim,
-                                  runner.scene_hash(scene())) == 0
+    sim = build_simulation(scene())
+    assert runner.load_checkpoint(out / "checkpoints" / "checkpoint_00000.npz", sim.model,
+                                  runner.scene_hash(scene()))[1] == 0
     assert not list(out.rglob(".*tmp*"))
 
 

@@ -25,7 +25,7 @@ def holed_disk(jitter):
 def test_edge_detection_on_a_hole(jitter):
     state = holed_disk(jitter)
     sim = Simulation(state)
-    surface, f = sim._surface, sim._fields
+    surface, f = sim.workspace.surface, sim.workspace.fields
     moment, coverage = edge_moments(
         surface.neighbors.offsets, surface.neighbors.indices, state.positions, state.volumes,
         state.thickness, state.positions, surface.tangent1, surface.tangent2,
@@ -38,18 +38,18 @@ def test_edge_detection_on_a_hole(jitter):
     r = np.hypot(state.positions[:, 0], state.positions[:, 1]) / SPACING
     rows = {k: m[(r >= k - 0.5) & (r < k + 0.5)] for k in (4, 5, 6)}
     interior = r > 8  # up to the wire: its ghosts complete the support there
-    length = float(np.sum(f["edge"] * np.sqrt(f["areas"])))
+    length = float(np.sum(f.edge_weight * np.sqrt(f.areas)))
     perimeter = 2 * np.pi * HOLE * SPACING
-    touched = f["edge"][interior] > 0.0
+    touched = f.edge_weight[interior] > 0.0
     print(f"\njitter {jitter} dx: |m|/r_c edge row mean {rows[4].mean():.3f} max "
           f"{rows[4].max():.3f}; next rows {rows[5].mean():.3f}, {rows[6].mean():.3f}; interior "
           f"max {m[interior].max():.4f} ({touched.sum()} of {touched.size} interior weights > 0, "
-          f"largest {f['edge'][interior].max():.3f}); edge coverage "
+          f"largest {f.edge_weight[interior].max():.3f}); edge coverage "
           f"{np.mean((coverage + c2)[r < 4.5]):.2f}; sum w sqrt(A) / perimeter "
           f"{length / perimeter:.3f}")
     if jitter == 0.0:
-        assert np.all(f["edge"][interior] == 0.0) and m[interior].max() < EDGE_LOW
+        assert np.all(f.edge_weight[interior] == 0.0) and m[interior].max() < EDGE_LOW
     else:  # rare and weak inside a disordered film
-        assert touched.mean() < 0.01 and f["edge"][interior].max() < 0.1
-    assert np.mean(f["edge"][r < 4.5] > 0.5) > 0.8  # the edge row is an edge
+        assert touched.mean() < 0.01 and f.edge_weight[interior].max() < 0.1
+    assert np.mean(f.edge_weight[r < 4.5] > 0.5) > 0.8  # the edge row is an edge
     assert 0.8 < length / perimeter < 1.2

@@ -1,5 +1,5 @@
-"""FilmParameters: defaults, and every bad value is a ValueError that names the parameter, the
-value and the allowed range (or the allowed names)."""
+"""FilmParameters and the force terms' parameters: defaults, and every bad value is a ValueError
+that names the parameter, the value and the allowed range (or the allowed names)."""
 
 import dataclasses
 import math
@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from lamella.kernels import KernelKind
-from lamella.params import FilmParameters, MarangoniForm
+from lamella.params import FilmParameters
 from lamella.physics.surfactant import EquationOfState
+from lamella.terms import Hyperviscosity, Marangoni, MarangoniForm, Viscosity
 
 
 def test_defaults_construct_and_are_documented_values():
@@ -18,7 +19,6 @@ def test_defaults_construct_and_are_documented_values():
     assert p.viscosity == 1.0e-3
     assert p.equation_of_state is EquationOfState.LINEAR
     assert p.kernel is KernelKind.WENDLAND_C2
-    assert p.marangoni_form is MarangoniForm.SYMMETRIC
     assert p.gravity == (0.0, 0.0, 0.0)
     assert isinstance(p.gravity, tuple)
     assert 0.0 < p.courant <= 1.0
@@ -28,10 +28,11 @@ def test_defaults_construct_and_are_documented_values():
 
 def test_strings_are_parsed_to_enums_and_gravity_to_a_float_tuple():
     p = FilmParameters(equation_of_state="langmuir", kernel="cubic_spline",
-                       marangoni_form="corrected", gravity=np.array([0, 0, -9.81]))
+                       gravity=np.array([0, 0, -9.81]))
     assert p.equation_of_state is EquationOfState.LANGMUIR
     assert p.kernel is KernelKind.CUBIC_SPLINE
-    assert p.marangoni_form is MarangoniForm.CORRECTED
+    assert Marangoni(form="corrected").form is MarangoniForm.CORRECTED
+    assert Marangoni().form is MarangoniForm.SYMMETRIC
     assert p.gravity == (0.0, 0.0, -9.81)
     assert all(type(g) is float for g in p.gravity)
 
@@ -55,9 +56,6 @@ BAD_VALUES = [
     ("air_added_mass", -0.01, ">= 0"),
     ("support_factor", 1.0, "> 1"),
     ("support_factor", 0.5, "> 1"),
-    ("background_pressure", -0.02, ">= 0"),
-    ("hyperviscosity", -0.3, ">= 0"),
-    ("artificial_viscosity", -1e-6, ">= 0"),
     ("thickness_blend_rate", -1.0, ">= 0"),
     ("courant", 0.0, "0 < courant <= 1"),
     ("courant", 1.5, "0 < courant <= 1"),
@@ -83,9 +81,8 @@ def test_bad_value_names_parameter_value_and_range(name, value, allowed):
 
 
 NAN_FIELDS = ["density", "viscosity", "tension_clean", "temperature", "saturation_concentration",
-              "surface_diffusivity", "air_added_mass", "support_factor", "background_pressure",
-              "hyperviscosity", "artificial_viscosity", "thickness_blend_rate", "courant", "xsph",
-              "max_dt", "max_speed"]
+              "surface_diffusivity", "air_added_mass", "support_factor", "thickness_blend_rate",
+              "courant", "xsph", "max_dt", "max_speed"]
 
 
 @pytest.mark.parametrize("name", NAN_FIELDS)
@@ -118,7 +115,6 @@ def test_bad_gravity(gravity):
 @pytest.mark.parametrize(("name", "allowed"), [
     ("equation_of_state", ["'linear'", "'langmuir'"]),
     ("kernel", ["'wendland_c2'", "'cubic_spline'"]),
-    ("marangoni_form", ["'symmetric'", "'corrected'"]),
 ])
 def test_unknown_names_list_the_allowed_ones(name, allowed):
     with pytest.raises(ValueError) as info:
@@ -165,3 +161,28 @@ def test_replace_returns_a_checked_copy():
         p.replace(no_such_parameter=1.0)
     assert p.replace() is not p
     assert p.replace().density == p.density
+
+
+# the terms' own parameters: (term class, parameter, bad value, allowed text)
+BAD_TERM_VALUES = [
+    (Marangoni, "background_pressure", -0.02, ">= 0"),
+    (Marangoni, "background_pressure", math.nan, ">= 0"),
+    (Hyperviscosity, "factor", -0.3, ">= 0"),
+    (Hyperviscosity, "factor", math.inf, ">= 0"),
+    (Viscosity, "artificial_viscosity", -1e-6, ">= 0"),
+]
+
+
+@pytest.mark.parametrize(("term", "name", "value", "allowed"), BAD_TERM_VALUES,
+                         ids=[f"{t.__name__}.{n}={v}" for t, n, v, _ in BAD_TERM_VALUES])
+def test_bad_term_value_names_parameter_value_and_range(term, name, value, allowed):
+    with pytest.raises(ValueError) as info:
+        term(**{name: value})
+    message = str(info.value)
+    assert message.startswith(f"{name}:"), message
+    assert repr(value) in message and "allowed" in message and allowed in message, message
+
+
+def test_unknown_marangoni_form_lists_the_allowed_ones():
+    with pytest.raises(ValueError, match=r"marangoni_form: 'bogus'.*'symmetric'.*'corrected'"):
+        Marangoni(form="bogus")

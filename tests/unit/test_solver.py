@@ -10,11 +10,13 @@ from lamella import ParticleFlag, PointSurface, sample
 from lamella.params import FilmParameters
 from lamella.physics.surfactant import with_concentration
 from lamella.solver import Boundaries, Simulation, SimulationError
+from lamella.terms import Hyperviscosity, default_terms
 
 R_GAS = 8.31446261815324  # J/(mol K), CODATA 2018
 DT = 1e-5  # s, below the stable dt of the square film (~3e-5 s)
 
-BOUND_NAMES = {"advection", "flexural", "marangoni", "viscous", "force", "thickness_capillarity"}
+BOUND_NAMES = {"advection", "flexural", "marangoni", "viscous", "diffusion", "force",
+               "thickness_capillarity"}
 
 
 def _square(**kwargs):
@@ -109,26 +111,31 @@ def test_bad_duration(duration):
     assert sim.steps == 0 and sim.time == 0.0
 
 
-def _record_steps(sim):
-    """Wrap the step that ``step`` and ``advance`` both take so that every step records
-    (dt taken, stable dt at that moment)."""
-    records = []
-    original = sim._step
+class _StepRecorder:
+    """A scene force of zero that records, at the start of every step (the step ``step`` and
+    ``advance`` both take), the stable dt of that moment and the dt the previous step took."""
 
-    def step(dt, bound):
-        records.append((dt, sim.stable_dt()[0]))
-        return original(dt, bound)
+    def __init__(self):
+        self.sim, self.stable, self.taken = None, [], []
 
-    sim._step = step
-    return records
+    def __call__(self, time, state):
+        if self.stable:
+            self.taken.append(self.sim.dt)
+        self.stable.append(self.sim.stable_dt()[0])
+        return np.zeros((state.count, 3))
+
+    def records(self):
+        """(dt taken, stable dt) of every step so far."""
+        return list(zip([*self.taken, self.sim.dt], self.stable, strict=True))
 
 
 def test_advance_lands_exactly_in_stable_steps():
-    sim = Simulation(_square())
-    records = _record_steps(sim)
+    recorder = _StepRecorder()
+    sim = recorder.sim = Simulation(_square(), boundaries=Boundaries(forces=(recorder,)))
     n1 = sim.advance(1e-3)
     assert sim.time == 1e-3  # exactly: the target is 0.0 + 1e-3
     n2 = sim.advance(7.3e-4)
+    records = recorder.records()
     # exactly the float sum 1e-3 + 7.3e-4 (here also the literal 1.73e-3, within 1 ulp)
     assert sim.time == 1e-3 + 7.3e-4
     assert abs(sim.time - 1.73e-3) <= math.ulp(1.73e-3)
@@ -302,8 +309,8 @@ def test_non_finite_scene_force_is_a_simulation_error(hyperviscosity):
     state = _square()
     p = _centre(state)
     force = _poke(p, math.nan, 1.5 * DT)
-    sim = Simulation(state, FilmParameters(hyperviscosity=hyperviscosity),
-                     Boundaries(forces=(force,)))
+    sim = Simulation(state, boundaries=Boundaries(forces=(force,)),
+                     terms=default_terms(Hyperviscosity(factor=hyperviscosity)))
     error, before, steps, time = _run_until_failure(sim)
     assert (error.step, error.quantity, error.particle) == (3, "velocity", p)
     message = str(error)
@@ -316,8 +323,8 @@ def test_overflowing_velocity_is_a_simulation_error():
     # the step's check must report it, not a lower-level argument check.
     state = _square()
     p = _centre(state)
-    sim = Simulation(state, FilmParameters(hyperviscosity=0.0),
-                     Boundaries(forces=(_poke(p, 1e308, 0.0),)))
+    sim = Simulation(state, boundaries=Boundaries(forces=(_poke(p, 1e308, 0.0),)),
+                     terms=default_terms(Hyperviscosity(factor=0.0)))
     before = sim.state.copy()
     with pytest.raises(SimulationError) as info, np.errstate(over="ignore"):
         sim.step(10.0)

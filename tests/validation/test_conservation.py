@@ -47,7 +47,7 @@ def test_free_flat_film_conserves_volume_surfactant_and_momentum():
                        / start["liquid_volume"] - 1)
     surfactant_error = abs((end["surfactant_amount"] + end["droplet_surfactant_amount"])
                            / start["surfactant_amount"] - 1)
-    advected = float(np.sum(sim.state.volumes * sim.state.thickness / sim._fields["thickness"]))
+    advected = float(np.sum(sim.state.volumes * sim.state.thickness / sim.workspace.thickness))
     advected_error = abs(advected / end["liquid_volume"] - 1)
     print(f"\nfree film, {end['steps']} steps: liquid volume {volume_error:.1e}, volume of the "
           f"advected thickness {advected_error:.1e}, surfactant {surfactant_error:.1e} (moved by "

@@ -27,12 +27,12 @@ def test_jittered_flat_film_stays_regular():
                                GAMMA0)
     sim = Simulation(state, PARAMS)
     free = ~state.has_flag(ParticleFlag.RIM)
-    spread0 = float(np.std(sim._fields["thickness"][free]) / np.mean(sim._fields["thickness"]))
+    spread0 = float(np.std(sim.workspace.thickness[free]) / np.mean(sim.workspace.thickness))
     closest, spreads, speeds = [], [], []
     for step in range(STEPS):
         sim.step()
         if step % 100 == 99:
-            h = sim._fields["thickness"][free]
+            h = sim.workspace.thickness[free]
             closest.append(min_pair_distance(sim.state.positions) / spacing)
             spreads.append(float(np.std(h) / np.mean(h)))
             speeds.append(sim.diagnostics()["max_speed"])

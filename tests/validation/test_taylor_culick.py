@@ -24,13 +24,13 @@ def retraction(thickness, jitter):
     sim = Simulation(state, PARAMS, ruptures=[Rupture(0.0, (0.0, 0.0, 0.0), 4 * SPACING)])
     volume = sim.diagnostics()["liquid_volume"]
     amount = sim.diagnostics()["surfactant_amount"]
-    gamma = float(sim._fields["tension"].mean())
+    gamma = float(sim.workspace.surface_tension.mean())
     expected = np.sqrt(2.0 * gamma / (PARAMS.density * thickness))
     times, hole, band = [], [], []
     while not hole or hole[-1] < 20 * SPACING:
         sim.step()
         r = np.hypot(sim.state.positions[:, 0], sim.state.positions[:, 1])
-        weight = sim._fields["edge"]
+        weight = sim.workspace.edge_weight
         times.append(sim.time)
         hole.append(r.min())
         band.append(np.sum(weight * r) / weight.sum())

@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 import numbers
 import os
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +40,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom, Vt
 from lamella.io.atomic import atomic_path
 
 __all__ = ["DROPLETS_PATH", "PARTICLES_PATH", "SURFACE_PATH", "UsdPointsWriter",
-           "read_usd_frames"]
+           "add_usd_mesh", "read_usd_frames"]
 
 PARTICLES_PATH = "/film/particles"
 """The prim path of the particles in every file lamella writes."""
@@ -477,6 +478,59 @@ class UsdPointsWriter:
         with atomic_path(self.path, suffix=self.path.suffix) as temporary:
             if not self.stage.GetRootLayer().Export(str(temporary)):
                 raise OSError(f"{self.path}: USD could not export the stage to {temporary}")
+
+
+def add_usd_mesh(
+    target: UsdPointsWriter | str | os.PathLike[str],
+    frame: int,
+    positions: np.ndarray,
+    triangles: np.ndarray,
+    primvars: Mapping[str, np.ndarray] | None = None,
+    *,
+    normals: np.ndarray | None = None,
+    frames_per_second: float | None = None,
+) -> None:
+    """Add a film mesh frame to a USD file (``UsdPointsWriter.add_mesh``: a time-sampled
+    ``UsdGeom.Mesh`` at ``/film/surface``).
+
+    Args:
+        target: an open ``UsdPointsWriter`` (the caller saves it), or the path of a ``.usdc``
+            file: an existing file is resumed, the frame added and the file saved; a new one is
+            created (then ``frames_per_second`` is required).
+        frame: the frame number (time code).
+        positions: (N, 3) vertex positions, m.
+        triangles: (T, 3) vertex indices (``lamella.mesh.film_mesh``).
+        primvars: per-vertex (N,) or (N, k) arrays by name (e.g. thickness in m).
+        normals: optional (N, 3) vertex normals.
+        frames_per_second: frame rate of a new file, 1/s (an existing file keeps its own).
+
+    Raises:
+        ValueError: bad input or file (the message names the argument or file).
+        OSError: the file cannot be written.
+    """
+    if isinstance(target, UsdPointsWriter):
+        target.add_mesh(frame, positions, triangles, dict(primvars or {}), normals)
+        return
+    try:
+        file = Path(target)
+    except TypeError:
+        raise ValueError(
+            f"target: {type(target).__name__}; allowed: a UsdPointsWriter or a path"
+        ) from None
+    if file.is_file():
+        try:
+            fps = float(Sdf.Layer.OpenAsAnonymous(str(file)).timeCodesPerSecond)
+        except (Tf.ErrorException, AttributeError):
+            fps = 1.0  # unreadable: UsdPointsWriter names the file in its error
+        writer = UsdPointsWriter(file, fps, resume=True)
+    else:
+        if frames_per_second is None:
+            raise ValueError(
+                f"frames_per_second: required to create the new file {file} (frames/s)"
+            )
+        writer = UsdPointsWriter(file, frames_per_second)
+    writer.add_mesh(frame, positions, triangles, dict(primvars or {}), normals)
+    writer.save()
 
 
 def read_usd_frames(path: str | os.PathLike[str]) -> dict[int, dict[str, np.ndarray]]:

@@ -4,8 +4,8 @@ that lists the frames with their times. Written without the ``vtk`` package.
 Every array is inline ``format="binary"``: base64 of a UInt64 little-endian byte count followed
 by the raw little-endian values, uncompressed, so that float64 data keep full precision. Each
 particle is a point and a vertex cell (``<Verts>``), which ParaView draws directly; a file may
-also hold polygons (``<Polys>``, e.g. the triangles of ``lamella.render.mesh``), with or
-without the vertex cells.
+also hold polygons (``<Polys>``, e.g. the triangles of ``lamella.mesh.film_mesh``), with or
+without the vertex cells: ``write_mesh_vtp`` writes a film mesh so (triangles only).
 
 Field data (one value or list per file, e.g. the time in s or the lamella version) go to
 ``<FieldData>``: a str or a list of str as a VTK ``String`` array (UTF-8, each value ending in a
@@ -38,10 +38,11 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from lamella._validate import as_array, as_triangles, require_finite
 from lamella.io.atomic import atomic_write_bytes
 
 __all__ = ["FieldValue", "read_droplets_vtp", "read_pvd", "read_vtp", "read_vtp_polys",
-           "write_droplets_vtp", "write_pvd", "write_vtp"]
+           "write_droplets_vtp", "write_mesh_vtp", "write_pvd", "write_vtp"]
 
 FieldValue = str | int | float | list[str] | np.ndarray
 """A field-data value as ``read_vtp`` returns it."""
@@ -264,6 +265,33 @@ def write_vtp(
         "",
     ]
     atomic_write_bytes(path, "\n".join(lines).encode("utf-8"))
+
+
+def write_mesh_vtp(
+    path: str | os.PathLike[str],
+    positions: np.ndarray,
+    triangles: np.ndarray,
+    point_data: Mapping[str, np.ndarray] | None = None,
+    field_data: Mapping[str, object] | None = None,
+) -> None:
+    """Write a triangle mesh as a VTK XML PolyData file (``.vtp``) for ParaView, atomically:
+    the triangles as ``<Polys>`` (no vertex cells) and per-vertex ``point_data``.
+
+    Args:
+        path: the file (replaced atomically if it exists).
+        positions: (N, 3) vertex positions, m (Float64).
+        triangles: (T, 3) vertex indices (``lamella.mesh.film_mesh``).
+        point_data: per-vertex arrays, (N,) or (N, k), e.g. thickness in m (as ``write_vtp``).
+        field_data: per-file values (as ``write_vtp``).
+
+    Raises:
+        ValueError: a shape, dtype, index or name is wrong (the message names the argument).
+        OSError: the file cannot be written.
+    """
+    points = as_array("positions", positions, ndim=2, width=3)
+    require_finite("positions", points)
+    tris = as_triangles("triangles", triangles, points.shape[0])
+    write_vtp(path, points, point_data or {}, field_data, polys=tris, verts=False)
 
 
 def write_droplets_vtp(

@@ -1,9 +1,10 @@
 """Realistic renders of a run's film through Blender Cycles (thin-film Principled BSDF).
 
-Lamella's own Python prepares the geometry: per frame the film mesh (``film_mesh``, support
-radius 3 sqrt(median particle area), m) with the per-vertex thickness in nm and the normals,
-and the frame's droplets where the run has them (``frames/droplets_NNNNN.vtp``: centres and
-radii, m; rendered as water spheres), written as ``.npz`` files with a JSON job into a
+Lamella's own Python prepares the geometry: per frame the film mesh
+(``lamella.mesh.film_mesh``, support radius ``lamella.mesh.mesh_support_radius``: 3 sqrt(median
+particle area), m) with the per-vertex thickness in nm and the normals, and the frame's
+droplets where the run has them (``frames/droplets_NNNNN.vtp``: centres and radii, m; rendered
+as water spheres), written as ``.npz`` files with a JSON job into a
 temporary folder; then ONE Blender process (``find_blender``) runs ``blender_scene.py`` on the
 job and renders every frame (see that file for the scene: material, studio light, colour
 management). Blender is optional and lives
@@ -39,7 +40,6 @@ __all__ = ["BACKDROP", "find_blender", "render_cycles", "render_meshes"]
 ENV_VAR = "LAMELLA_BLENDER_PYTHON"
 SCENE_SCRIPT = Path(__file__).with_name("blender_scene.py")
 BACKDROP = 0.002  # studio backdrop radiance relative to the white light: 0.02 after exposure 10
-SUPPORT_FACTOR = 3.0  # film_mesh support radius per sqrt(median particle area)
 STDERR_TAIL = 3000  # characters of Blender's stderr quoted in a RenderError
 INSTALL_HINT = ("install Blender's Python module with `make blender-env` (bpy==5.0.1 in "
                 ".venv-blender), or set LAMELLA_BLENDER_PYTHON to a python that can import "
@@ -260,7 +260,7 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
         RenderError: no Blender (with how to install it), a missing run or frame, a frame
             without triangles, or a Blender failure (with the tail of its stderr).
     """
-    from lamella.render.mesh import film_mesh
+    from lamella.mesh import film_mesh, mesh_support_radius
 
     folder = Path(run_dir)
     entries = run_frames(folder)
@@ -291,7 +291,7 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
             else:
                 raise RenderError(f"{entries[k][1]}: the frame has no thickness attribute")
             normals = np.asarray(point_data["normal"], dtype=float).reshape(-1, 3)
-            radius = SUPPORT_FACTOR * math.sqrt(float(np.median(point_data["area"])))
+            radius = mesh_support_radius(point_data["area"])
             try:
                 triangles = np.asarray(film_mesh(positions, normals, radius))
             except ValueError as exc:

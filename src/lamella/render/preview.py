@@ -11,6 +11,10 @@ light blue-grey (``DROPLET_COLOR``; Lambert plus a highlight, light from the cam
 left), depth-tested against the splats: each is a screen-space sphere impostor of its
 projected radius, at least ``MIN_DROPLET_PIXELS`` wide so that the smallest drops (tens of um,
 far below a pixel) stay visible.
+
+Units: positions and radii in m, areas in m^2, angles in rad (the field of view in degrees),
+image sizes in pixels, colours sRGB in [0, 1]. The Numba ray-casting kernels live in
+``lamella.backends.numba.preview``; this module builds the camera, colours and buffers.
 """
 
 from __future__ import annotations
@@ -19,7 +23,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+
+from lamella.backends.numba.preview import raster_spheres, raster_splats
 
 __all__ = ["DROPLET_COLOR", "Camera", "colorize", "render_splats"]
 
@@ -80,100 +85,6 @@ class Camera:
                       self.fov_deg)
 
 
-@njit(cache=True)
-def _raster(positions, normals, radii, colors, eye, right, up, forward, focal, width, height,
-            image, depth, hits):
-    cx = 0.5 * width
-    cy = 0.5 * height
-    for i in range(positions.shape[0]):
-        dx = positions[i, 0] - eye[0]
-        dy = positions[i, 1] - eye[1]
-        dz = positions[i, 2] - eye[2]
-        z = dx * forward[0] + dy * forward[1] + dz * forward[2]
-        if z <= radii[i]:
-            continue
-        x = dx * right[0] + dy * right[1] + dz * right[2]
-        y = dx * up[0] + dy * up[1] + dz * up[2]
-        u0 = cx + focal * x / z
-        v0 = cy - focal * y / z
-        reach = 1.2 * focal * radii[i] / (z - radii[i]) + 1.0
-        umin = max(0, int(u0 - reach))
-        umax = min(width - 1, int(u0 + reach))
-        vmin = max(0, int(v0 - reach))
-        vmax = min(height - 1, int(v0 + reach))
-        if umin > umax or vmin > vmax:
-            continue
-        nd = normals[i, 0] * dx + normals[i, 1] * dy + normals[i, 2] * dz  # n . (p - eye)
-        r2 = radii[i] * radii[i]
-        for v in range(vmin, vmax + 1):
-            for u in range(umin, umax + 1):
-                px = (u + 0.5 - cx) / focal
-                py = -(v + 0.5 - cy) / focal
-                rx = forward[0] + px * right[0] + py * up[0]
-                ry = forward[1] + px * right[1] + py * up[1]
-                rz = forward[2] + px * right[2] + py * up[2]
-                nr = normals[i, 0] * rx + normals[i, 1] * ry + normals[i, 2] * rz
-                if abs(nr) < 1e-12:
-                    continue
-                t = nd / nr
-                if t <= 0.0 or t >= depth[v, u]:
-                    continue
-                hx = t * rx - dx
-                hy = t * ry - dy
-                hz = t * rz - dz
-                if hx * hx + hy * hy + hz * hz > r2:
-                    continue
-                depth[v, u] = t
-                image[v, u, 0] = colors[i, 0]
-                image[v, u, 1] = colors[i, 1]
-                image[v, u, 2] = colors[i, 2]
-                hits[0] += 1
-
-
-@njit(cache=True)
-def _raster_spheres(centres, radii, color, light, eye, right, up, forward, focal, min_pixels,
-                    width, height, image, depth, hits):
-    cx = 0.5 * width
-    cy = 0.5 * height
-    hx, hy, hz = light[0], light[1], light[2] + 1.0  # half vector of light and view
-    hn = math.sqrt(hx * hx + hy * hy + hz * hz)
-    hx, hy, hz = hx / hn, hy / hn, hz / hn
-    for i in range(centres.shape[0]):
-        dx = centres[i, 0] - eye[0]
-        dy = centres[i, 1] - eye[1]
-        dz = centres[i, 2] - eye[2]
-        z = dx * forward[0] + dy * forward[1] + dz * forward[2]
-        if z <= radii[i]:
-            continue
-        x = dx * right[0] + dy * right[1] + dz * right[2]
-        y = dx * up[0] + dy * up[1] + dz * up[2]
-        u0 = cx + focal * x / z
-        v0 = cy - focal * y / z
-        reach = max(focal * radii[i] / z, 0.5 * min_pixels)  # radius on screen, pixels
-        umin = max(0, math.floor(u0 - reach))
-        umax = min(width - 1, math.floor(u0 + reach))
-        vmin = max(0, math.floor(v0 - reach))
-        vmax = min(height - 1, math.floor(v0 + reach))
-        for v in range(vmin, vmax + 1):
-            for u in range(umin, umax + 1):
-                a = (u + 0.5 - u0) / reach
-                b = -(v + 0.5 - v0) / reach
-                s = a * a + b * b
-                if s > 1.0:
-                    continue
-                c = math.sqrt(1.0 - s)  # the sphere's normal (a, b, c) in the camera frame
-                t = z - radii[i] * c
-                if t <= 0.0 or t >= depth[v, u]:
-                    continue
-                diffuse = max(0.0, a * light[0] + b * light[1] + c * light[2])
-                highlight = max(0.0, a * hx + b * hy + c * hz) ** 40
-                shade = 0.35 + 0.65 * diffuse
-                depth[v, u] = t
-                for k in range(3):
-                    image[v, u, k] = min(1.0, color[k] * shade + 0.6 * highlight)
-                hits[0] += 1
-
-
 def view_angles(positions: np.ndarray, normals: np.ndarray, camera: Camera) -> np.ndarray:
     """The angle between each splat's normal and its line of sight, rad, in [0, pi/2]."""
     eye = np.asarray(camera.position, dtype=np.float64)
@@ -218,14 +129,14 @@ def render_splats(positions: np.ndarray, normals: np.ndarray, areas: np.ndarray,
     depth = np.full((height, width), np.inf)
     hits = np.zeros(1, dtype=np.int64)
     radii = splat_scale * np.sqrt(np.asarray(areas, dtype=np.float64))
-    _raster(np.ascontiguousarray(positions, dtype=np.float64),
-            np.ascontiguousarray(normals, dtype=np.float64), radii,
-            np.ascontiguousarray(colors, dtype=np.float64), eye, right, up, forward, focal,
-            width, height, image, depth, hits)
+    raster_splats(np.ascontiguousarray(positions, dtype=np.float64),
+                  np.ascontiguousarray(normals, dtype=np.float64), radii,
+                  np.ascontiguousarray(colors, dtype=np.float64), eye, right, up, forward, focal,
+                  width, height, image, depth, hits)
     if droplets is not None and len(droplets[0]):
         centres, drop_radii = droplets
-        _raster_spheres(np.ascontiguousarray(centres, dtype=np.float64).reshape(-1, 3),
-                        np.ascontiguousarray(drop_radii, dtype=np.float64).reshape(-1),
-                        np.array(DROPLET_COLOR), np.array(_DROPLET_LIGHT), eye, right, up,
-                        forward, focal, MIN_DROPLET_PIXELS, width, height, image, depth, hits)
+        raster_spheres(np.ascontiguousarray(centres, dtype=np.float64).reshape(-1, 3),
+                       np.ascontiguousarray(drop_radii, dtype=np.float64).reshape(-1),
+                       np.array(DROPLET_COLOR), np.array(_DROPLET_LIGHT), eye, right, up,
+                       forward, focal, MIN_DROPLET_PIXELS, width, height, image, depth, hits)
     return np.clip(image, 0.0, 1.0), int(hits[0])

@@ -24,13 +24,13 @@ from lamella.boundary import (
     SphereObstacle,
     Translation,
 )
+from lamella.model import Boundaries, Model, Wire
 from lamella.params import FilmParameters
 from lamella.physics.air import bubble_added_mass
 from lamella.physics.external import Poke
 from lamella.physics.surfactant import EquationOfState, elasticity, surface_tension
 from lamella.scene.load import SceneError
 from lamella.scene.schema import Scene
-from lamella.model import Boundaries, Model, Wire
 from lamella.solver import Simulation
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import PointSurface

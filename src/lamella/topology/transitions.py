@@ -11,14 +11,18 @@
 
 The criteria that select particles live in ``Simulation`` (solver.py), which orders them;
 docs/design/topology.md lists them with their measurements.
+
+Units: positions in m, velocities in m/s, volumes in m^3, surfactant in mol, thickness in m.
+The Numba kernel ``neighbourhood_stats`` lives in ``lamella.backends.numba.transitions`` and
+is re-exported here.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
 from scipy.spatial import cKDTree
 
+from lamella.backends.numba.transitions import neighbourhood_stats
 from lamella.droplets import DropletState
 from lamella.state import FilmState
 
@@ -102,29 +106,3 @@ def drip(state: FilmState, drops: DropletState, thickness: np.ndarray, limit: np
     state.thickness[idx] *= keep / state.volumes[idx]
     state.volumes[idx] = keep
     return state, drops
-
-
-@njit(cache=True, parallel=True)
-def neighbourhood_stats(offsets, indices, positions, free):
-    """Per particle: the number of free particles among its neighbours (itself included when
-    free), and the distance to its nearest other neighbour, m (inf without one)."""
-    n = offsets.size - 1
-    count = np.zeros(n, dtype=np.int64)
-    nearest = np.full(n, np.inf)
-    for i in prange(n):
-        c = 0
-        best = np.inf
-        for k in range(offsets[i], offsets[i + 1]):
-            j = indices[k]
-            if free[j]:
-                c += 1
-            if j != i:
-                d = 0.0
-                for a in range(3):
-                    e = positions[j, a] - positions[i, a]
-                    d += e * e
-                if d < best:
-                    best = d
-        count[i] = c
-        nearest[i] = np.sqrt(best)
-    return count, nearest

@@ -1,5 +1,6 @@
-"""Film meshes (``lamella.render.mesh``): topology on the samplers' films, and the VTK, PLY and
-USD files read back by VTK, a small PLY parser and pxr."""
+"""Film meshes (``lamella.mesh``): topology on the samplers' films, and the VTK, PLY and USD
+files (``lamella.io.vtk.write_mesh_vtp``, ``lamella.io.ply``, ``lamella.io.usd.add_usd_mesh``)
+read back by VTK, a small PLY parser and pxr."""
 
 from __future__ import annotations
 
@@ -10,15 +11,10 @@ import numpy as np
 import pytest
 
 from lamella import sample
-from lamella.io.vtk import read_vtp, read_vtp_polys
-from lamella.render.mesh import (
-    add_usd_mesh,
-    film_mesh,
-    mesh_boundary_edges,
-    mesh_topology,
-    write_mesh_vtp,
-    write_ply,
-)
+from lamella.io.ply import write_ply
+from lamella.io.usd import add_usd_mesh
+from lamella.io.vtk import read_vtp, read_vtp_polys, write_mesh_vtp
+from lamella.mesh import film_mesh, mesh_boundary_edges, mesh_topology
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import SUPPORT_FACTOR
 

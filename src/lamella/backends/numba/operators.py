@@ -1,0 +1,259 @@
+"""Numba kernels of the surface differential operators (wrapped by ``lamella.operators``,
+which documents the forms): gradient, divergence and Laplace-Beltrami in each particle's tangent
+frame, and the conservative pair Laplacian (``pair_weights``, ``pair_exchange``).
+
+Notation: (u, v) = x_ij~, the offset x_j - x_i in i's frame (m, ``pairs.tangent_offset``);
+F_ij = -(dW/dr) / r (1/m^4, ``pairs.gradient_factor``); A_j = V_j / thickness_j (m^2, ``areas``);
+``support_radius`` r_c in m. The form is an integer code (``DIFFERENCE``, ``CORRECTED``, ...).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from lamella.backends.numba.geometry import (
+    CHUNK,
+    MIN_FIT_NEIGHBORS,
+    cholesky_in_place,
+    cholesky_solve,
+    fit_matrix,
+)
+from lamella.backends.numba.pairs import gradient_factor, tangent_offset
+
+__all__ = ["BROOKSHAW", "CORRECTED", "DIFFERENCE", "FIT", "PAPER", "SYMMETRIC", "divergence",
+           "gradient", "laplacian", "pair_exchange", "pair_weights"]
+
+DIFFERENCE, CORRECTED, SYMMETRIC, FIT, BROOKSHAW, PAPER = range(6)
+_SINGULAR = 1e-10  # det(M) below this times trace(M)^2: no renormalisation
+
+
+@njit(cache=True, inline="always")
+def _pair(i, j, positions, tangent1, tangent2, support_radius, kind):
+    """(u, v) of x_j - x_i in i's frame, m, and F_ij = -(dW/dr)/r, 1/m^4 (0 at r = 0)."""
+    u, v, r = tangent_offset(positions, j, positions, tangent1, tangent2, i)
+    return u, v, gradient_factor(r, support_radius, kind)
+
+
+@njit(cache=True, inline="always")
+def _renormalisation(i, offsets, indices, positions, tangent1, tangent2, areas,
+                     support_radius, kind):
+    """L_i = [sum_j A_j grad_w_ij (x) x_ij~]^-1 as (l00, l01, l10, l11), and whether it exists.
+    grad_w_ij = F_ij (u, v), so the matrix is symmetric."""
+    m00 = m01 = m11 = 0.0
+    for k in range(offsets[i], offsets[i + 1]):
+        j = indices[k]
+        if j == i:
+            continue
+        u, v, f = _pair(i, j, positions, tangent1, tangent2, support_radius, kind)
+        af = areas[j] * f
+        m00 += af * u * u
+        m01 += af * u * v
+        m11 += af * v * v
+    det = m00 * m11 - m01 * m01
+    trace = m00 + m11
+    if not det > _SINGULAR * trace * trace:
+        return 1.0, 0.0, 0.0, 1.0, False
+    inv = 1.0 / det
+    return m11 * inv, -m01 * inv, -m01 * inv, m00 * inv, True
+
+
+@njit(cache=True, inline="always")
+def _gradient_one(form, i, offsets, indices, positions, tangent1, tangent2, areas, thickness,
+                  support_radius, kind, values, out):
+    """Gradient of every component of ``values`` at particle i into ``out`` (m, 2)."""
+    m = values.shape[1]
+    out[:, :] = 0.0
+    for k in range(offsets[i], offsets[i + 1]):
+        j = indices[k]
+        if j == i:
+            continue
+        u, v, f = _pair(i, j, positions, tangent1, tangent2, support_radius, kind)
+        for c in range(m):
+            if form == SYMMETRIC:
+                weight = areas[j] * (values[i, c] * thickness[j] / thickness[i]
+                                     + values[j, c] * thickness[i] / thickness[j])
+            else:
+                weight = areas[j] * (values[j, c] - values[i, c])
+            out[c, 0] += weight * f * u
+            out[c, 1] += weight * f * v
+    if form == CORRECTED:
+        l00, l01, l10, l11, _ = _renormalisation(i, offsets, indices, positions, tangent1,
+                                                 tangent2, areas, support_radius, kind)
+        for c in range(m):
+            gx = out[c, 0]
+            gy = out[c, 1]
+            out[c, 0] = l00 * gx + l01 * gy
+            out[c, 1] = l10 * gx + l11 * gy
+
+
+@njit(cache=True, parallel=True)
+def gradient(form, offsets, indices, positions, tangent1, tangent2, areas, thickness,
+             support_radius, kind, values):
+    """Surface gradient (N, m, 2) in tangent coordinates of ``values`` (N, m), units of f / m,
+    in the form ``form`` (DIFFERENCE, CORRECTED or SYMMETRIC); ``areas`` (N,) m^2,
+    ``thickness`` (N,) m (read by the symmetric form only)."""
+    n, m = values.shape
+    out = np.empty((n, m, 2))
+    for i in prange(n):
+        _gradient_one(form, i, offsets, indices, positions, tangent1, tangent2, areas, thickness,
+                      support_radius, kind, values, out[i])
+    return out
+
+
+@njit(cache=True, parallel=True)
+def divergence(form, offsets, indices, positions, tangent1, tangent2, areas, support_radius,
+               kind, vectors):
+    """Surface divergence (N,) of the vector field ``vectors`` (N, 3), units of u / m, in the
+    form ``form`` (PAPER or CORRECTED); ``areas`` (N,) m^2."""
+    n = positions.shape[0]
+    out = np.zeros(n)
+    for i in prange(n):
+        d00 = d01 = d10 = d11 = 0.0  # sum_j A_j grad_w_ij (x) u_ij~
+        for k in range(offsets[i], offsets[i + 1]):
+            j = indices[k]
+            if j == i:
+                continue
+            u, v, f = _pair(i, j, positions, tangent1, tangent2, support_radius, kind)
+            du = vectors[j, 0] - vectors[i, 0]
+            dv = vectors[j, 1] - vectors[i, 1]
+            dw = vectors[j, 2] - vectors[i, 2]
+            du1 = du * tangent1[i, 0] + dv * tangent1[i, 1] + dw * tangent1[i, 2]
+            du2 = du * tangent2[i, 0] + dv * tangent2[i, 1] + dw * tangent2[i, 2]
+            af = areas[j] * f
+            d00 += af * u * du1
+            d01 += af * u * du2
+            d10 += af * v * du1
+            d11 += af * v * du2
+        if form == CORRECTED:
+            l00, l01, l10, l11, _ = _renormalisation(i, offsets, indices, positions, tangent1,
+                                                     tangent2, areas, support_radius, kind)
+            out[i] = l00 * d00 + l01 * d10 + l10 * d01 + l11 * d11
+        else:
+            out[i] = d00 + d11
+    return out
+
+
+@njit(cache=True, inline="always")
+def _laplacian_corrected(i, offsets, indices, positions, tangent1, tangent2, areas,
+                         support_radius, kind, values, out, gradient_buffer):
+    """The corrected Laplacian of every component of ``values`` at particle i into
+    ``out[i]``; ``gradient_buffer`` (m, 2) is scratch for i's corrected gradient."""
+    m = values.shape[1]
+    # the corrected form does not read the thickness argument: areas stand in for it
+    _gradient_one(CORRECTED, i, offsets, indices, positions, tangent1, tangent2, areas, areas,
+                  support_radius, kind, values, gradient_buffer)
+    moment = 0.0
+    for c in range(m):
+        out[i, c] = 0.0
+    for k in range(offsets[i], offsets[i + 1]):
+        j = indices[k]
+        if j == i:
+            continue
+        u, v, f = _pair(i, j, positions, tangent1, tangent2, support_radius, kind)
+        af = areas[j] * f
+        moment += af * (u * u + v * v)
+        for c in range(m):
+            out[i, c] += af * (values[j, c] - values[i, c] - u * gradient_buffer[c, 0]
+                               - v * gradient_buffer[c, 1])
+    if moment > 0.0:
+        for c in range(m):
+            out[i, c] *= 4.0 / moment
+
+
+@njit(cache=True, parallel=True)
+def laplacian(form, offsets, indices, positions, tangent1, tangent2, areas, support_radius,
+              kind, values, max_row):
+    """Laplace-Beltrami (N, m) of ``values`` (N, m), units of f / m^2, in the form ``form``
+    (BROOKSHAW, CORRECTED or FIT; a failed fit falls back to CORRECTED); ``areas`` (N,) m^2;
+    ``max_row``: the longest neighbour row (scratch size)."""
+    n, m = values.shape
+    out = np.zeros((n, m))
+    for chunk in prange((n + CHUNK - 1) // CHUNK):
+        gradient_buffer = np.empty((m, 2))
+        matrix = np.empty((5, 5))
+        basis = np.empty((max_row, 6))
+        rhs = np.empty(5)
+        for i in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
+            if form == BROOKSHAW:
+                for k in range(offsets[i], offsets[i + 1]):
+                    j = indices[k]
+                    if j == i:
+                        continue
+                    _, _, f = _pair(i, j, positions, tangent1, tangent2, support_radius, kind)
+                    for c in range(m):
+                        out[i, c] += areas[j] * (values[j, c] - values[i, c]) * 2.0 * f
+                continue
+            if form == FIT:
+                count = fit_matrix(i, offsets, indices, positions, tangent1, tangent2,
+                                   support_radius, kind, matrix, basis)
+                if count >= MIN_FIT_NEIGHBORS and cholesky_in_place(matrix):
+                    start = offsets[i]
+                    for c in range(m):
+                        rhs[:] = 0.0
+                        for k in range(start, offsets[i + 1]):
+                            row = k - start
+                            wf = basis[row, 5] * (values[indices[k], c] - values[i, c])
+                            for a in range(5):
+                                rhs[a] += wf * basis[row, a]
+                        cholesky_solve(matrix, rhs)
+                        out[i, c] = 2.0 * (rhs[2] + rhs[4]) / (support_radius * support_radius)
+                    continue
+            _laplacian_corrected(i, offsets, indices, positions, tangent1, tangent2, areas,
+                                 support_radius, kind, values, out, gradient_buffer)
+    return out
+
+
+@njit(cache=True, inline="always")
+def _pair_weight(i, j, positions, tangent1, tangent2, support_radius, kind):
+    """F_ij = -(dW/dr)/r (1/m^4) in i's tangent plane and r^2 there (m^2)."""
+    u, v, f = _pair(i, j, positions, tangent1, tangent2, support_radius, kind)
+    return f, u * u + v * v
+
+
+@njit(cache=True, parallel=True)
+def pair_weights(offsets, indices, positions, tangent1, tangent2, areas, support_radius, kind):
+    """S_ij = (c_i + c_j) (F_ij + F_ji) / 2 for every CSR entry (0 for j = i), 1/m^4, with
+    c_i = 2 / sum_j A_j F_ij r_ij^2 the second-moment normalisation of the Brookshaw Laplacian.
+    Symmetric in i and j (F_ij uses i's tangent plane, F_ji j's)."""
+    n = positions.shape[0]
+    scale = np.zeros(n)
+    for i in prange(n):
+        moment = 0.0
+        for k in range(offsets[i], offsets[i + 1]):
+            j = indices[k]
+            if j == i:
+                continue
+            f, r2 = _pair_weight(i, j, positions, tangent1, tangent2, support_radius, kind)
+            moment += areas[j] * f * r2
+        scale[i] = 2.0 / moment if moment > 0.0 else 0.0
+    out = np.zeros(indices.shape[0])
+    for i in prange(n):
+        for k in range(offsets[i], offsets[i + 1]):
+            j = indices[k]
+            if j == i:
+                continue
+            fi, _ = _pair_weight(i, j, positions, tangent1, tangent2, support_radius, kind)
+            fj, _ = _pair_weight(j, i, positions, tangent1, tangent2, support_radius, kind)
+            out[k] = 0.5 * (scale[i] + scale[j]) * (fi + fj)
+    return out
+
+
+@njit(cache=True, parallel=True)
+def pair_exchange(offsets, indices, weights_ij, areas, weights, values):
+    """Conservative Laplacian exchange sum_j A_i A_j g_ij S_ij (f_j - f_i), (N, m).
+
+    ``weights_ij``: S_ij of ``pair_weights``; g_ij = (g_i + g_j) / 2 from the per-particle
+    ``weights`` g. Every factor is symmetric in i and j, so over symmetric neighbour lists
+    sum_i out_i = 0 exactly: what i gains j loses. Divided by A_i (and g_i) it approximates
+    LB(f) (consistent on a regular lattice). Units: those of f times m^2 (times g).
+    """
+    n, m = values.shape
+    out = np.zeros((n, m))
+    for i in prange(n):
+        for k in range(offsets[i], offsets[i + 1]):
+            j = indices[k]
+            w = areas[i] * areas[j] * 0.5 * (weights[i] + weights[j]) * weights_ij[k]
+            for c in range(m):
+                out[i, c] += w * (values[j, c] - values[i, c])
+    return out

@@ -1,0 +1,318 @@
+"""The run folder's output writers behind one interface.
+
+A ``Writer`` writes one format: it says from the scene's ``[output]`` table whether it is
+``enabled``, is ``open``-ed once per run (a resumed run rebuilds its state from the frames
+already written), gets every frame through ``write_frame(frame, view)`` and is ``close``-d at the
+end. ``WRITERS`` is the ordered registry of the writer classes; ``Recorder`` opens the enabled
+ones and calls them in that order each frame. The run folder's formats (``lamella.runner``
+describes the files):
+
+========== ===================== ================================================== ===========
+name       class                 files                                              enabled by
+========== ===================== ================================================== ===========
+vtk        ``VtkFrameWriter``    ``frames/frame_NNNNN.vtp``, ``film.pvd``           vtk
+droplets   ``DropletWriter``     ``frames/droplets_NNNNN.vtp``, ``droplets.pvd``    vtk
+ply        ``PlyWriter``         ``frames/surface_NNNNN.ply``                       vtk, mesh
+surface    ``SurfaceMeshWriter`` ``frames/surface_NNNNN.vtp``, ``surface.pvd``      vtk, mesh
+usd        ``UsdWriter``         ``film.usdc`` (the mesh with ``mesh``)             usd
+========== ===================== ================================================== ===========
+
+Adding a format is one ``Writer`` subclass and one registration line,
+``WRITERS["name"] = MyWriter`` (``del WRITERS["name"]`` removes it again).
+
+What a writer reads of a frame is a ``FrameView``, built once per frame by the runner from the
+simulation's public data; its film mesh (``FrameView.triangles``) is computed at the first use
+and then shared by the mesh writers. All values are in SI units.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from lamella.io.ply import write_ply
+from lamella.io.vtk import write_droplets_vtp, write_mesh_vtp, write_pvd, write_vtp
+from lamella.mesh import film_mesh, mesh_support_radius
+
+if TYPE_CHECKING:
+    from lamella.scene.schema import Output
+
+__all__ = ["WRITERS", "DropletWriter", "FrameView", "PlyWriter", "Recorder", "RunInfo",
+           "SurfaceMeshWriter", "UsdWriter", "VtkFrameWriter", "Writer", "frame_file"]
+
+PLY_SCALARS = ("thickness_nm", "surfactant_concentration", "surface_tension")
+"""The per-particle attributes a ``.ply`` mesh carries, in this order."""
+
+
+@dataclass(frozen=True, eq=False)
+class FrameView:
+    """One frame as the writers see it (read-only; built once per frame).
+
+    Attributes:
+        time: the frame's simulated time, s.
+        positions: (N, 3) particle positions, m.
+        normals: (N, 3) unit particle normals.
+        velocities: (N, 3) particle velocities, m/s.
+        attributes: the per-particle (N,) or (N, k) arrays written with every frame, by name
+            (``lamella.runner.frame_attributes``: velocity, normal, thickness in m and nm, area
+            in m^2, ..., kind).
+        droplet_positions: (M, 3) droplet centres, m.
+        droplets: the per-droplet (M,) or (M, 3) arrays by name
+            (``lamella.runner.droplet_attributes``: radius m, velocity m/s, volume m^3,
+            surfactant_amount mol).
+        spacing: the nominal particle spacing, m (the USD point widths).
+        kind_names: the names of the codes of ``attributes["kind"]``.
+        mesh: whether the frame has a film mesh (the scene's ``output.mesh``).
+    """
+
+    time: float
+    positions: np.ndarray
+    normals: np.ndarray
+    velocities: np.ndarray
+    attributes: Mapping[str, np.ndarray]
+    droplet_positions: np.ndarray
+    droplets: Mapping[str, np.ndarray]
+    spacing: float
+    kind_names: tuple[str, ...] = ("film", "wire")
+    mesh: bool = True
+
+    @cached_property
+    def triangles(self) -> np.ndarray | None:
+        """The film's (T, 3) int64 triangle mesh on the particles (``lamella.mesh.film_mesh``
+        with the support radius ``mesh_support_radius`` of the particle areas), computed at the
+        first use and shared; None when ``mesh`` is off."""
+        if not self.mesh:
+            return None
+        return film_mesh(self.positions, self.normals,
+                         mesh_support_radius(self.attributes["area"]))
+
+    @property
+    def field_data(self) -> dict[str, Any]:
+        """The per-file values of a frame's ``.vtp`` files: time (s) and kind_names."""
+        return {"time": self.time, "kind_names": ",".join(self.kind_names)}
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """What the writers learn of the run when they open.
+
+    Attributes:
+        output: the scene's ``[output]`` table (``lamella.scene.schema.Output``: the format
+            flags, ``frame_time`` in s, ...).
+        frames: (frame, time in s) of the frames the run folder already holds, in order
+            (``run.json``'s, up to the checkpoint a resumed run starts from; empty for a new
+            run).
+    """
+
+    output: Output
+    frames: tuple[tuple[int, float], ...] = ()
+
+
+class Writer:
+    """One output format of a run folder (see the module docstring).
+
+    A subclass overrides ``enabled`` and ``write_frame``, and ``open`` and ``close`` when it
+    keeps state; every write must be atomic (``lamella.io.atomic``), so that a killed run
+    leaves the last complete version of each file.
+    """
+
+    @classmethod
+    def enabled(cls, output: Output) -> bool:
+        """Whether the scene's ``[output]`` table asks for this format."""
+        return True
+
+    def open(self, out_dir: Path, resume: bool, run: RunInfo) -> None:
+        """Prepare to write into the run folder ``out_dir``; ``resume``: the run continues after
+        ``run.frames`` (the files of later frames are overwritten)."""
+        self.out_dir = out_dir
+
+    def write_frame(self, frame: int, view: FrameView) -> None:
+        """Write frame number ``frame`` (an existing one is replaced)."""
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Release what ``open`` took; nothing more is written."""
+
+
+def frame_file(kind: str, frame: int, suffix: str = ".vtp") -> str:
+    """A per-frame file's name relative to the run folder: ``frames/{kind}_NNNNN{suffix}``."""
+    return f"frames/{kind}_{frame:05d}{suffix}"
+
+
+class _Series(Writer):
+    """A writer of one ``.vtp`` file per frame listed in a ``.pvd`` collection, which is
+    rewritten after every frame."""
+
+    kind = ""  # the per-frame files' prefix
+    collection = ""  # the .pvd file
+    listed_if_present = False  # on resume list only the earlier frames whose files exist
+
+    def open(self, out_dir: Path, resume: bool, run: RunInfo) -> None:
+        super().open(out_dir, resume, run)
+        self.entries = [(t, frame_file(self.kind, f)) for f, t in run.frames]
+        if self.listed_if_present:
+            self.entries = [e for e in self.entries if (out_dir / e[1]).exists()]
+
+    def write_frame(self, frame: int, view: FrameView) -> None:
+        name = frame_file(self.kind, frame)
+        self.write_file(self.out_dir / name, view)
+        self.entries = [e for e in self.entries if e[1] != name] + [(view.time, name)]
+        write_pvd(self.out_dir / self.collection, self.entries)
+
+    def write_file(self, path: Path, view: FrameView) -> None:
+        raise NotImplementedError
+
+
+class VtkFrameWriter(_Series):
+    """``frames/frame_NNNNN.vtp``: the particles with all their attributes; ``film.pvd``."""
+
+    kind, collection = "frame", "film.pvd"
+
+    @classmethod
+    def enabled(cls, output: Output) -> bool:
+        return output.vtk
+
+    def write_file(self, path: Path, view: FrameView) -> None:
+        write_vtp(path, view.positions, view.attributes, view.field_data)
+
+
+class DropletWriter(_Series):
+    """``frames/droplets_NNNNN.vtp``: the droplets (also none); ``droplets.pvd``, which on
+    resume lists only the earlier frames that have a droplets file (older runs had none)."""
+
+    kind, collection, listed_if_present = "droplets", "droplets.pvd", True
+
+    @classmethod
+    def enabled(cls, output: Output) -> bool:
+        return output.vtk
+
+    def write_file(self, path: Path, view: FrameView) -> None:
+        d = view.droplets
+        write_droplets_vtp(path, view.droplet_positions, d["radius"], d["velocity"],
+                           d["volume"], d["surfactant_amount"], view.time)
+
+
+class SurfaceMeshWriter(_Series):
+    """``frames/surface_NNNNN.vtp``: the film mesh with all the particle attributes;
+    ``surface.pvd``."""
+
+    kind, collection = "surface", "surface.pvd"
+
+    @classmethod
+    def enabled(cls, output: Output) -> bool:
+        return output.vtk and output.mesh
+
+    def write_file(self, path: Path, view: FrameView) -> None:
+        write_mesh_vtp(path, view.positions, view.triangles, view.attributes, view.field_data)
+
+
+class PlyWriter(Writer):
+    """``frames/surface_NNNNN.ply``: the film mesh with normals and the ``PLY_SCALARS``."""
+
+    @classmethod
+    def enabled(cls, output: Output) -> bool:
+        return output.vtk and output.mesh
+
+    def write_frame(self, frame: int, view: FrameView) -> None:
+        write_ply(self.out_dir / frame_file("surface", frame, ".ply"), view.positions,
+                  view.triangles, {k: view.attributes[k] for k in PLY_SCALARS},
+                  normals=view.normals)
+
+
+class UsdWriter(Writer):
+    """``film.usdc``: the particles (widths = the spacing; every attribute but velocity and
+    normal as a primvar), the mesh with ``thickness_nm`` when the frame has one, and the
+    droplets; saved after every frame. A resumed run continues the existing file."""
+
+    @classmethod
+    def enabled(cls, output: Output) -> bool:
+        return output.usd
+
+    def open(self, out_dir: Path, resume: bool, run: RunInfo) -> None:
+        from lamella.io.usd import UsdPointsWriter  # pxr only for runs that write USD
+
+        path = out_dir / "film.usdc"
+        self.usd = UsdPointsWriter(path, 1.0 / run.output.frame_time,
+                                   resume=resume and path.exists())
+
+    def write_frame(self, frame: int, view: FrameView) -> None:
+        primvars = {k: v for k, v in view.attributes.items() if k not in ("velocity", "normal")}
+        self.usd.add_frame(frame, view.positions, view.normals, view.velocities,
+                           np.full(view.positions.shape[0], view.spacing), primvars)
+        if view.triangles is not None:
+            self.usd.add_mesh(frame, view.positions, view.triangles,
+                              {"thickness_nm": view.attributes["thickness_nm"]},
+                              normals=view.normals)
+        d = view.droplets
+        self.usd.add_droplets(frame, view.droplet_positions, d["velocity"], d["radius"],
+                              {k: d[k] for k in ("volume", "surfactant_amount")})
+        self.usd.save()
+
+    def close(self) -> None:
+        self.usd = None
+
+
+WRITERS: dict[str, type[Writer]] = {
+    "vtk": VtkFrameWriter,
+    "droplets": DropletWriter,
+    "ply": PlyWriter,
+    "surface": SurfaceMeshWriter,
+    "usd": UsdWriter,
+}
+"""The writer classes by name, in the order they write each frame."""
+
+
+class Recorder:
+    """The writers of a run: those of ``writers`` (default: ``WRITERS`` as it is now) that the
+    scene's ``[output]`` table enables, called in order.
+
+    Usage: ``open`` once, ``write_frame`` per frame, ``close`` at the end (or ``with``).
+    """
+
+    def __init__(self, output: Output, writers: Mapping[str, type[Writer]] | None = None) -> None:
+        self.output = output
+        registry = WRITERS if writers is None else writers
+        self.writers = [cls() for cls in registry.values() if cls.enabled(output)]
+
+    def open(self, out_dir: str | Path, resume: bool,
+             frames: Iterable[tuple[int, float]] = ()) -> Recorder:
+        """Open every writer on the run folder ``out_dir``, which holds ``frames`` already
+        ((frame, time in s) pairs; on resume). A writer that fails to open closes the others."""
+        run = RunInfo(self.output, tuple((int(f), float(t)) for f, t in frames))
+        opened: list[Writer] = []
+        try:
+            for writer in self.writers:
+                writer.open(Path(out_dir), resume, run)
+                opened.append(writer)
+        except BaseException:
+            for writer in opened:
+                writer.close()
+            raise
+        return self
+
+    def write_frame(self, frame: int, view: FrameView) -> None:
+        """Write frame number ``frame`` with every writer, in order."""
+        for writer in self.writers:
+            writer.write_frame(frame, view)
+
+    def close(self) -> None:
+        """Close every writer (all of them, also if one fails; the first error is raised)."""
+        error: BaseException | None = None
+        for writer in self.writers:
+            try:
+                writer.close()
+            except Exception as exc:  # close the others first
+                error = error or exc
+        if error is not None:
+            raise error
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
