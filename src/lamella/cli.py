@@ -67,9 +67,9 @@ def _scenes(_: argparse.Namespace) -> int:
 
 
 def _schema(_: argparse.Namespace) -> int:
-    from lamella.scene.schema import Scene
+    from lamella.scene.schema import scene_model
 
-    print(json.dumps(Scene.model_json_schema(), indent=2))
+    print(json.dumps(scene_model().model_json_schema(), indent=2))
     return EXIT_OK
 
 

@@ -1,6 +1,7 @@
 """From a validated ``Scene`` to a ready ``Simulation``: sample the geometry, perturb it, place
-it, give it liquid and surfactant, and translate the tables into ``FilmParameters``,
-``Boundaries``, ``TopologyParameters`` and ``Rupture`` events.
+it, give it liquid and surfactant, and build its ``Model``: ``FilmParameters``, the force
+terms and ``TopologyParameters`` from their generated tables (each parameter's scene key is in
+its declaration), ``Boundaries`` and ``Rupture`` events from the scene's own tables.
 
 ``scene_problems`` holds the checks that need more than one table (or the particles): the loader
 runs them with the file's name (``lamella validate`` and ``lamella run`` report them), and
@@ -25,16 +26,17 @@ from lamella.boundary import (
     Translation,
 )
 from lamella.model import Boundaries, Model, Wire
+from lamella.parameters import parameters_of
 from lamella.params import FilmParameters
 from lamella.physics.air import bubble_added_mass
 from lamella.physics.external import Poke
 from lamella.physics.surfactant import EquationOfState, elasticity, surface_tension
 from lamella.scene.load import SceneError
-from lamella.scene.schema import Scene
+from lamella.scene.schema import Scene, parameter_owners, scene_key
 from lamella.solver import Simulation
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import PointSurface
-from lamella.terms import Hyperviscosity, Marangoni, Term, Viscosity, default_terms
+from lamella.terms import Term
 from lamella.topology.params import Rupture, TopologyParameters
 
 __all__ = ["build_model", "build_parameters", "build_ruptures", "build_simulation",
@@ -143,28 +145,38 @@ def build_state(scene: Scene) -> FilmState:
     return placed
 
 
+def _scene_value(scene: Scene, key: str):
+    node = scene
+    for part in key.split("."):
+        node = getattr(node, part)
+    return node
+
+
+def _from_scene(scene: Scene, owner: type, table: str, **extra):
+    """An instance of the parameter dataclass ``owner`` with the values of its scene keys
+    (``schema.scene_key``) and ``extra``."""
+    values = {f.name: _scene_value(scene, key) for f in parameters_of(owner)
+              if (key := scene_key(f, table)) is not None}
+    return owner(**values, **extra)
+
+
 def build_parameters(scene: Scene) -> FilmParameters:
-    """FilmParameters from the fluid, surfactant, air, forces and solver tables."""
-    s, solver = scene.surfactant, scene.solver
-    return FilmParameters(
-        density=scene.fluid.density, viscosity=scene.fluid.viscosity,
-        tension_clean=s.tension_clean, equation_of_state=s.equation_of_state,
-        temperature=s.temperature, saturation_concentration=s.saturation_concentration,
-        surface_diffusivity=s.diffusivity, gravity=scene.forces.gravity,
-        air_added_mass=air_added_mass_of(scene), kernel=solver.kernel,
-        support_factor=solver.support_factor, xsph=solver.xsph,
-        thickness_blend_rate=solver.thickness_blend_rate, courant=solver.courant,
-        max_dt=solver.max_dt, max_speed=solver.max_speed,
-    )
+    """FilmParameters from their scene keys (fluid, surfactant, forces, solver tables) and the
+    air's added mass from [air]."""
+    return _from_scene(scene, FilmParameters, "", air_added_mass=air_added_mass_of(scene))
 
 
 def build_terms(scene: Scene) -> tuple[Term, ...]:
-    """The force group of the scene."""
-    solver = scene.solver
-    return default_terms(
-        Marangoni(form=solver.marangoni_form, background_pressure=solver.background_pressure),
-        Viscosity(artificial_viscosity=solver.artificial_viscosity),
-        Hyperviscosity(factor=solver.hyperviscosity))
+    """The force group of the scene: every registered term, in registry order, with the values
+    of its scene keys; an optional term only where its ``enabled`` key is true."""
+    terms = []
+    for owner, table in parameter_owners():
+        if not (isinstance(owner, type) and issubclass(owner, Term)):
+            continue
+        if owner.optional and not _scene_value(scene, f"{table}.enabled"):
+            continue
+        terms.append(_from_scene(scene, owner, table))
+    return tuple(terms)
 
 
 def _motion(spec):
@@ -204,7 +216,7 @@ def _boundaries(scene: Scene, state: FilmState) -> Boundaries:
 
 def build_topology(scene: Scene) -> TopologyParameters:
     """TopologyParameters from the [topology] table (its keys are the dataclass's fields)."""
-    return TopologyParameters(**scene.topology.model_dump())
+    return _from_scene(scene, TopologyParameters, "topology")
 
 
 def build_ruptures(scene: Scene) -> tuple[Rupture, ...]:

@@ -14,7 +14,7 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from lamella.scene.schema import Scene
+from lamella.scene.schema import Scene, scene_model
 
 __all__ = ["SceneError", "load_scene", "parse_override", "preset_names", "preset_path"]
 
@@ -68,7 +68,7 @@ def _apply(raw: dict, key: str, value: Any, source: str) -> None:
 
 def _model_at(loc: tuple) -> type[BaseModel] | None:
     """The model class of the table at ``loc`` (for did-you-mean)."""
-    model: Any = Scene
+    model: Any = scene_model()
     for part in loc:
         if isinstance(part, int):
             continue
@@ -110,7 +110,7 @@ def validate(raw: Mapping, source: str) -> Scene:
     tables' own checks, then those across tables and against the particles:
     ``lamella.scene.builders.scene_problems``)."""
     try:
-        scene = Scene.model_validate(raw)
+        scene = scene_model().model_validate(raw)
     except ValidationError as exc:
         lines = [_describe(e, source) for e in exc.errors()]
         raise SceneError("\n".join(lines)) from None

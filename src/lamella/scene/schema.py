@@ -1,19 +1,37 @@
 """The scene file format: pydantic models, one per TOML table. SI units in every description,
-enums as strings, defaults defined here once, unknown keys are errors.
+enums as strings, unknown keys are errors.
 
-``lamella schema`` prints the JSON Schema generated from these models; ``docs/scene-format.md``
-is generated from it (``python -m lamella.scene.docs``).
+Two kinds of tables:
+
+- the scene's own description (what to sample, where, what encloses gas, what to write):
+  written here by hand;
+- the model's parameters: GENERATED from the declarations of ``FilmParameters``,
+  ``TopologyParameters`` and every registered force term (``lamella.parameters.parameter``:
+  unit, bounds, description, scene key), so that each parameter is declared once. A field's
+  scene key is its metadata's ``scene`` ('table.key'), or ``topology.<field>`` for the topology
+  parameters and ``terms.<term>.<field>`` for a term's; an optional term also gets
+  ``terms.<term>.enabled``. ``scene_model()`` builds the ``Scene`` model of the registered terms
+  (a term registered later appears in it); ``Scene`` is the model at import time.
+
+``lamella schema`` prints the JSON Schema; ``docs/scene-format.md`` is generated from it
+(``python -m lamella.scene.docs``).
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+import enum
+from dataclasses import MISSING
+from dataclasses import Field as DataclassField
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
+from lamella.parameters import parameters_of
+from lamella.params import FilmParameters
+from lamella.terms import registry
 from lamella.topology.params import TopologyParameters
 
-__all__ = ["SCHEMA_VERSION", "Scene"]
+__all__ = ["SCHEMA_VERSION", "Scene", "parameter_owners", "scene_key", "scene_model"]
 
 SCHEMA_VERSION = 1
 
@@ -23,8 +41,6 @@ Finite = Annotated[float, Field(allow_inf_nan=False)]
 Vector = tuple[Finite, Finite, Finite]
 AboveOne = Annotated[float, Field(gt=1, allow_inf_nan=False)]
 Count = Annotated[int, Field(ge=1)]
-
-_TOPOLOGY = TopologyParameters()  # the defaults of [topology], defined once in the dataclass
 
 
 class Table(BaseModel):
@@ -40,8 +56,8 @@ class SceneInfo(Table):
     description: str = Field("", description="What the scene shows.")
     paper_figure: str = Field("", description="The figure of Wang et al. 2021 it mirrors, if any.")
     status: Literal["complete", "dynamics only"] = Field(
-        "complete", description="'dynamics only': the scene needs topology changes (rupture, "
-        "droplets) that lamella does not have yet; it runs the film dynamics that exist.")
+        "complete", description="'dynamics only': the scene needs physics that lamella does not "
+        "have; it runs the film dynamics that exist (every preset is 'complete').")
 
 
 class Perturbation(Table):
@@ -105,26 +121,6 @@ class Film(Table):
         "default linear law: gamma = 0.03 N/m, E = 0.02 N/m).")
     surfactant_spot: SurfactantSpot | None = Field(None, description="A spot of more (or less) "
                                                    "surfactant.")
-
-
-class Fluid(Table):
-    """The liquid."""
-
-    density: Positive = Field(1000.0, description="Liquid density, kg/m^3.")
-    viscosity: NonNegative = Field(1e-3, description="Dynamic viscosity, Pa s.")
-
-
-class Surfactant(Table):
-    """The surfactant's equation of state and transport."""
-
-    equation_of_state: Literal["linear", "langmuir"] = Field(
-        "linear", description="gamma(Gamma): 'linear' gamma0 - R T Gamma or 'langmuir' "
-        "gamma0 + R T Gamma_inf ln(1 - Gamma/Gamma_inf).")
-    tension_clean: Positive = Field(0.04, description="gamma0 of the law, N/m.")
-    temperature: Positive = Field(293.15, description="Temperature, K.")
-    saturation_concentration: Positive = Field(6e-6, description="Gamma_inf (Langmuir), "
-                                               "mol/m^2.")
-    diffusivity: NonNegative = Field(1e-9, description="Surface diffusivity, m^2/s.")
 
 
 class Gas(Table):
@@ -199,14 +195,6 @@ class Poke(Table):
     acceleration: Vector = Field(description="Peak acceleration, m/s^2.")
 
 
-class Forces(Table):
-    """Gravity and scene forces."""
-
-    gravity: Vector = Field((0.0, 0.0, 0.0), description="Gravity, m/s^2 (e.g. (0, 0, -9.81)).")
-    pokes: list[Poke] = Field(default_factory=list, description="Gaussian pushes in time and "
-                              "space.")
-
-
 class RuptureSpec(Table):
     """A hole opened at a given time."""
 
@@ -223,71 +211,6 @@ class Events(Table):
 
     ruptures: list[RuptureSpec] = Field(default_factory=list, description="Holes opened at "
                                         "given times.")
-
-
-class Solver(Table):
-    """Numerical parameters (each named, each documented in docs/design/dynamics.md)."""
-
-    courant: Annotated[float, Field(gt=0, le=1)] = Field(0.8, description="dt = courant x the "
-                                                         "smallest stability bound.")
-    max_dt: Positive = Field(1e-3, description="Largest time step, s.")
-    kernel: Literal["wendland_c2", "cubic_spline"] = Field("wendland_c2")
-    support_factor: Annotated[float, Field(gt=1)] = Field(3.0, description="Kernel support, in "
-                                                          "spacings.")
-    marangoni_form: Literal["symmetric", "corrected"] = Field("symmetric")
-    background_pressure: NonNegative = Field(0.01, description="Regularising 2-D pressure, N/m.")
-    hyperviscosity: NonNegative = Field(0.3, description="Tangential regulariser per step.")
-    xsph: Annotated[float, Field(ge=0, lt=1)] = Field(0.0, description="XSPH factor.")
-    artificial_viscosity: NonNegative = Field(0.0, description="Extra kinematic viscosity, "
-                                              "m^2/s.")
-    thickness_blend_rate: NonNegative = Field(10.0, description="Advected thickness relaxation "
-                                              "towards the SPH thickness, 1/s.")
-    max_speed: Positive = Field(100.0, description="Faster is a failure, m/s.")
-    relax_time: NonNegative = Field(0.0, description="Damped settling run before t = 0, s.")
-    relax_damping_time: Positive = Field(2e-3, description="Its velocity decay time, s.")
-
-
-class Topology(Table):
-    """Topology changes: rupture, film <-> droplet transitions and resampling.
-
-    The keys and defaults of ``lamella.topology.params.TopologyParameters``, one to one."""
-
-    enabled: bool = Field(_TOPOLOGY.enabled, description="Change topology at all (false: the "
-                          "film keeps its particles; free edges still feel their tension).")
-    critical_thickness: Positive = Field(
-        _TOPOLOGY.critical_thickness, description="A free film particle thinner than this "
-        "ruptures (its liquid becomes a droplet and a hole opens), m (black films are 5-30 nm "
-        "thick; below film.thickness).")
-    air_density: NonNegative = Field(_TOPOLOGY.air_density, description="Air around the "
-                                     "droplets, for their drag, kg/m^3.")
-    air_viscosity: NonNegative = Field(_TOPOLOGY.air_viscosity, description="Air's dynamic "
-                                       "viscosity, for the droplets' drag, Pa s.")
-    shock_viscosity: NonNegative = Field(
-        _TOPOLOGY.shock_viscosity, description="Alpha of the Monaghan artificial viscosity on "
-        "approaching pairs in the free-edge band (the retracting rim is a shock), "
-        "dimensionless.")
-    rim_thickness_ratio: AboveOne = Field(
-        _TOPOLOGY.rim_thickness_ratio, description="An edge particle thicker than this x the "
-        "film's median thickness sheds its liquid as a droplet; an interior particle thicker than "
-        "that keeps it and drips the rest, dimensionless.")
-    min_neighbors: Count = Field(
-        _TOPOLOGY.min_neighbors, description="A free particle with fewer film neighbours has "
-        "left the film and becomes a droplet, particles.")
-    split_factor: AboveOne = Field(
-        _TOPOLOGY.split_factor, description="A free particle whose spacing sqrt(A) exceeds "
-        "this x the target spacing is split in two, dimensionless.")
-    merge_factor: Annotated[float, Field(gt=0, lt=1)] = Field(
-        _TOPOLOGY.merge_factor, description="Free particles closer than this x the target "
-        "spacing merge, dimensionless.")
-    resample_every: Count = Field(_TOPOLOGY.resample_every, description="Resample every this "
-                                  "many steps.")
-    max_particles: Count | None = Field(
-        _TOPOLOGY.max_particles, description="The particle budget, particles: resampling "
-        "beyond it stops the run with a message (default: 4 x the initial count).")
-    droplet_capture: NonNegative = Field(
-        _TOPOLOGY.droplet_capture, description="A droplet merges back into the film when its "
-        "centre is closer to a film particle (with a full neighbourhood) than its radius plus "
-        "this x the spacing, dimensionless.")
 
 
 class Output(Table):
@@ -314,21 +237,150 @@ class Render(Table):
         "its target over the rendered frames (a turntable).")
 
 
-class Scene(Table):
-    """A lamella scene: one TOML file."""
 
-    schema_version: Literal[1] = Field(description="Scene format version: 1.")
-    scene: SceneInfo
-    geometry: Geometry
-    film: Film = Field(default_factory=Film)
-    fluid: Fluid = Field(default_factory=Fluid)
-    surfactant: Surfactant = Field(default_factory=Surfactant)
-    gas: Gas = Field(default_factory=Gas)
-    air: Air = Field(default_factory=Air)
-    boundaries: Boundaries = Field(default_factory=Boundaries)
-    forces: Forces = Field(default_factory=Forces)
-    events: Events = Field(default_factory=Events)
-    solver: Solver = Field(default_factory=Solver)
-    topology: Topology = Field(default_factory=Topology)
-    output: Output = Field(default_factory=Output)
-    render: Render = Field(default_factory=Render)
+
+# --- the generated tables ------------------------------------------------------------------
+
+
+def parameter_owners() -> list[tuple[type, str]]:
+    """(parameter dataclass, its default table) of every parameter a scene file sets: the
+    film parameters (each field names its key), the topology parameters, the registered
+    terms, in this order."""
+    return [(FilmParameters, ""), (TopologyParameters, "topology"),
+            *((term, f"terms.{term.name}") for term in registry.TERMS)]
+
+
+def scene_key(field: DataclassField, table: str) -> str | None:
+    """The 'table.key' of a parameter field in scene files (None: not in scene files)."""
+    key = field.metadata["scene"]
+    if key == "-":
+        return None
+    return key or f"{table}.{field.name}"
+
+
+# keys of the generated tables that describe the scene rather than the model
+_SCENE_KEYS: dict[str, dict[str, tuple[Any, Any]]] = {
+    "forces": {"pokes": (list[Poke], Field(default_factory=list, description="Gaussian pushes "
+                                           "in time and space."))},
+    "solver": {
+        "relax_time": (NonNegative, Field(0.0, description="Damped settling run before t = 0, "
+                                          "s.")),
+        "relax_damping_time": (Positive, Field(2e-3, description="Its velocity decay time, "
+                                               "s.")),
+    },
+}
+_TABLE_DOCS = {
+    "fluid": "The liquid.",
+    "surfactant": "The surfactant's equation of state and transport.",
+    "forces": "Gravity and scene forces.",
+    "solver": "Numerical parameters (each named, each documented in docs/design/dynamics.md).",
+    "topology": "Topology changes: rupture, film <-> droplet transitions and resampling.",
+    "terms": "The force terms' own parameters, one table per term (lamella.terms).",
+}
+
+
+def _description(field: DataclassField) -> str:
+    unit = field.metadata["unit"]
+    text = field.metadata["description"].rstrip(".")
+    return text + {"": ".", "-": " (dimensionless)."}.get(unit, f", {unit}.")
+
+
+def _pydantic_field(field: DataclassField) -> tuple[Any, Any]:
+    """(annotation, pydantic Field) of a parameter: bounds, default, description."""
+    meta, bounds = field.metadata, field.metadata["bounds"]
+    default = field.default if field.default is not MISSING else field.default_factory()
+    limits = {k: v for k, v in (("gt", bounds.gt), ("ge", bounds.ge), ("lt", bounds.lt),
+                                ("le", bounds.le)) if v is not None}
+    if isinstance(default, bool):
+        annotation: Any = bool
+    elif isinstance(default, enum.Enum):
+        annotation = Literal[tuple(member.value for member in type(default))]
+        default = default.value
+    elif isinstance(default, tuple):
+        annotation = Vector
+    elif bounds.integer:
+        annotation = Annotated[int, Field(strict=True, **limits)]
+    else:
+        annotation = Annotated[float, Field(allow_inf_nan=False, **limits)]
+    if meta["optional"]:
+        annotation = annotation | None
+    return annotation, Field(default, description=_description(field))
+
+
+def _table_model(path: str, keys: dict[str, tuple[Any, Any]]) -> type[Table]:
+    name = "".join(part.title().replace("_", "") for part in path.split("."))
+    return create_model(name, __base__=Table, __doc__=_TABLE_DOCS.get(path, ""), **keys)
+
+
+def _parameter_tables() -> dict[str, type[Table]]:
+    """The generated tables by top-level name (fluid, surfactant, forces, solver, topology,
+    terms)."""
+    keys: dict[str, dict[str, tuple[Any, Any]]] = {
+        table: {} for table in ("fluid", "surfactant", "forces", "solver", "topology")}
+    term_tables: dict[str, dict[str, tuple[Any, Any]]] = {}
+    term_docs: dict[str, str] = {}
+    for owner, table in parameter_owners():
+        if table.startswith("terms."):
+            term = table.split(".", 1)[1]
+            term_tables.setdefault(term, {})
+            term_docs[term] = " ".join((owner.__doc__ or "").strip().split("\n\n")[0].split())
+            if owner.optional:
+                term_tables[term]["enabled"] = (bool, Field(False, description=(
+                    f"Include the {term} term (off by default).")))
+        for field in parameters_of(owner):
+            key = scene_key(field, table)
+            if key is None:
+                continue
+            path, _, leaf = key.rpartition(".")
+            target = term_tables[path.split(".", 1)[1]] if path.startswith("terms.") else \
+                keys.setdefault(path, {})
+            target[leaf] = _pydantic_field(field)
+    for table, extra in _SCENE_KEYS.items():
+        keys[table].update(extra)
+    tables = {table: _table_model(table, fields) for table, fields in keys.items()}
+    term_models = {}
+    for term, fields in term_tables.items():
+        if not fields:  # a term without parameters of its own in scene files
+            continue
+        model = _table_model(f"terms.{term}", fields)
+        model.__doc__ = term_docs[term]
+        term_models[term] = (model, Field(default_factory=model))
+    tables["terms"] = _table_model("terms", term_models)
+    return tables
+
+
+_MODELS: dict[tuple, type[Table]] = {}
+
+
+def scene_model() -> type[Table]:
+    """The ``Scene`` model of the currently registered terms (built once per registry)."""
+    signature = tuple(registry.TERMS)
+    if signature not in _MODELS:
+        t = _parameter_tables()
+        scene = create_model(
+            "Scene", __base__=Table, __doc__="A lamella scene: one TOML file.",
+            schema_version=(Literal[1], Field(description="Scene format version: 1.")),
+            scene=(SceneInfo, ...),
+            geometry=(Geometry, ...),
+            film=(Film, Field(default_factory=Film)),
+            fluid=(t["fluid"], Field(default_factory=t["fluid"])),
+            surfactant=(t["surfactant"], Field(default_factory=t["surfactant"])),
+            gas=(Gas, Field(default_factory=Gas)),
+            air=(Air, Field(default_factory=Air)),
+            boundaries=(Boundaries, Field(default_factory=Boundaries)),
+            forces=(t["forces"], Field(default_factory=t["forces"])),
+            events=(Events, Field(default_factory=Events)),
+            solver=(t["solver"], Field(default_factory=t["solver"])),
+            topology=(t["topology"], Field(default_factory=t["topology"])),
+            terms=(t["terms"], Field(default_factory=t["terms"])),
+            output=(Output, Field(default_factory=Output)),
+            render=(Render, Field(default_factory=Render)),
+        )
+        _MODELS[signature] = scene
+    return _MODELS[signature]
+
+
+Scene = scene_model()
+_tables = Scene.model_fields
+Fluid, Surfactant, Forces = (_tables[k].annotation for k in ("fluid", "surfactant", "forces"))
+Solver, Topology, Terms = (_tables[k].annotation for k in ("solver", "topology", "terms"))

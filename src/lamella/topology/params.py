@@ -1,6 +1,6 @@
 """Parameters of the topology changes (rupture, film <-> droplet transitions, resampling) and the
 scene's rupture events. SI units; every factor that is not physics is named here with its
-meaning (docs/design/topology.md has the measurements behind the defaults)."""
+meaning and bounds (docs/design/topology.md has the measurements behind the defaults)."""
 
 from __future__ import annotations
 
@@ -9,6 +9,8 @@ import numbers
 from dataclasses import dataclass, fields
 
 import numpy as np
+
+from lamella.parameters import check, parameter
 
 __all__ = ["Rupture", "TopologyParameters"]
 
@@ -20,74 +22,51 @@ def _real(value: object) -> bool:
 
 @dataclass(frozen=True)
 class TopologyParameters:
-    """How the film changes its topology.
+    """How the film changes its topology; each field's unit, bounds and description are in its
+    declaration (scene table ``[topology]``, one key per field)."""
 
-    Physics:
-        critical_thickness: a free film particle thinner than this ruptures (its liquid becomes
-            a droplet and a hole opens), m (> 0; black films are 5-30 nm thick).
-        air_density: air around the droplets, kg/m^3 (>= 0), for their drag.
-        air_viscosity: air's dynamic viscosity, Pa s (>= 0), for the droplets' drag.
-
-    Numerics:
-        enabled: change topology at all (False: the film keeps its particles; free edges still
-            feel their tension).
-        shock_viscosity: alpha of the Monaghan artificial viscosity on approaching pairs in the
-            free-edge band (the retracting rim is a shock, PHYSICS.md 3c), - (>= 0).
-        rim_thickness_ratio: an edge particle thicker than this x the film's median thickness
-            sheds its liquid as a droplet (rim liquid that piles up); an interior particle
-            thicker than that keeps it and drips the rest, - (> 1).
-        min_neighbors: a free particle with fewer film neighbours has left the film and becomes
-            a droplet (>= 1).
-        split_factor: a free particle whose spacing sqrt(A) exceeds this x the target spacing
-            is split in two, - (> 1).
-        merge_factor: free particles closer than this x the target spacing merge (collapsed
-            pairs), - (0 < f < 1).
-        resample_every: resample every this many steps (>= 1).
-        max_particles: the particle budget; resampling beyond it stops the run with a message
-            (None: 4 x the initial count).
-        droplet_capture: a droplet merges back into the film when its centre is closer to a
-            film particle (with a full film neighbourhood) than its radius plus this x the
-            spacing, - (>= 0).
-    """
-
-    enabled: bool = True
-    critical_thickness: float = 1e-8
-    air_density: float = 1.2
-    air_viscosity: float = 1.8e-5
-    shock_viscosity: float = 1.0
-    rim_thickness_ratio: float = 4.0
-    min_neighbors: int = 3
-    split_factor: float = 1.6
-    merge_factor: float = 0.4
-    resample_every: int = 1
-    max_particles: int | None = None
-    droplet_capture: float = 0.5
+    enabled: bool = parameter(
+        True, unit="", description="Change topology at all (false: the film keeps its "
+        "particles; free edges still feel their tension).")
+    critical_thickness: float = parameter(
+        1e-8, unit="m", gt=0, description="A free film particle thinner than this ruptures (its "
+        "liquid becomes a droplet and a hole opens); black films are 5-30 nm thick; below "
+        "film.thickness.")
+    air_density: float = parameter(1.2, unit="kg/m^3", ge=0,
+                                   description="Air around the droplets, for their drag.")
+    air_viscosity: float = parameter(1.8e-5, unit="Pa s", ge=0,
+                                     description="Air's dynamic viscosity, for the droplets' "
+                                     "drag.")
+    shock_viscosity: float = parameter(
+        1.0, unit="-", ge=0, description="Alpha of the Monaghan artificial viscosity on "
+        "approaching pairs in the free-edge band (the retracting rim is a shock, PHYSICS.md "
+        "3c).")
+    rim_thickness_ratio: float = parameter(
+        4.0, unit="-", gt=1, description="An edge particle thicker than this x the film's "
+        "median thickness sheds its liquid as a droplet; an interior particle thicker than that "
+        "keeps it and drips the rest.")
+    min_neighbors: int = parameter(
+        3, unit="particles", ge=1, integer=True, description="A free particle with fewer film "
+        "neighbours has left the film and becomes a droplet.")
+    split_factor: float = parameter(
+        1.6, unit="-", gt=1, description="A free particle whose spacing sqrt(A) exceeds this x "
+        "the target spacing is split in two.")
+    merge_factor: float = parameter(
+        0.4, unit="-", gt=0, lt=1, description="Free particles closer than this x the target "
+        "spacing merge (collapsed pairs).")
+    resample_every: int = parameter(1, unit="steps", ge=1, integer=True,
+                                    description="Resample every this many steps.")
+    max_particles: int | None = parameter(
+        None, unit="particles", ge=1, integer=True, optional=True,
+        description="The particle budget: resampling beyond it stops the run with a message "
+        "(default: 4 x the initial count).")
+    droplet_capture: float = parameter(
+        0.5, unit="-", ge=0, description="A droplet merges back into the film when its centre "
+        "is closer to a film particle (with a full neighbourhood) than its radius plus this x "
+        "the spacing.")
 
     def __post_init__(self) -> None:
-        if not isinstance(self.enabled, bool):
-            raise ValueError(f"enabled: {self.enabled!r}; allowed: true or false")
-        rules = {
-            "critical_thickness": (">", 0.0, "m"), "air_density": (">=", 0.0, "kg/m^3"),
-            "air_viscosity": (">=", 0.0, "Pa s"), "shock_viscosity": (">=", 0.0, "-"),
-            "rim_thickness_ratio": (">", 1.0, "-"),
-            "split_factor": (">", 1.0, "-"), "droplet_capture": (">=", 0.0, "-"),
-        }
-        for name, (op, bound, unit) in rules.items():
-            value = getattr(self, name)
-            if not (_real(value) and (value > bound if op == ">" else value >= bound)):
-                raise ValueError(f"{name}: {value!r}; allowed: a finite value {op} {bound} {unit}")
-        if not (_real(self.merge_factor) and 0.0 < self.merge_factor < 1.0):
-            raise ValueError(f"merge_factor: {self.merge_factor!r}; allowed: 0 < f < 1")
-        for name in ("min_neighbors", "resample_every"):
-            value = getattr(self, name)
-            if not (isinstance(value, numbers.Integral) and not isinstance(value, bool)
-                    and value >= 1):
-                raise ValueError(f"{name}: {value!r}; allowed: an integer >= 1")
-        if self.max_particles is not None and not (
-                isinstance(self.max_particles, numbers.Integral)
-                and not isinstance(self.max_particles, bool) and self.max_particles >= 1):
-            raise ValueError(f"max_particles: {self.max_particles!r}; allowed: an integer >= 1 "
-                             "or None")
+        check(self)
 
     def replace(self, **changes: object) -> TopologyParameters:
         """A copy with some fields changed (checked again)."""
