@@ -17,7 +17,8 @@ model's parameters, from their declarations (`FilmParameters`, `TopologyParamete
 terms of `lamella.terms`); do not edit by hand. A scene is one TOML file; every table below is
 optional except `[scene]` and `[geometry]`, and every key has the default shown. Units are SI.
 Unknown keys are errors. `lamella schema` prints the same as a JSON Schema; `lamella validate
-FILE` checks a file; `lamella run FILE --set key.path=value` overrides a value. The presets in `src/lamella/scene/presets/` are examples.
+FILE` checks a file; `lamella run FILE --set key.path=value` overrides a value. The presets in
+`src/lamella/scene/presets/` are examples.
 """
 
 
