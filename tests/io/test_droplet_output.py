@@ -33,8 +33,11 @@ def dripping(monkeypatch):
     def advance(self, duration):
         taken = real(self, duration)
         j = self.droplets.count
-        self.droplets = self.droplets.append([0.05 + 0.003 * j, 0.0, 0.0], [0.0, 0.0, -0.01 * j],
-                                             (j + 1) * 1e-12, (j + 1) * 1e-15)
+        state = self.snapshot()  # through the public state: droplets are read-only
+        state.droplets = state.droplets.append([0.05 + 0.003 * j, 0.0, 0.0],
+                                               [0.0, 0.0, -0.01 * j], (j + 1) * 1e-12,
+                                               (j + 1) * 1e-15)
+        self.restore(state, self.workspace)
         return taken
 
     monkeypatch.setattr(Simulation, "advance", advance)

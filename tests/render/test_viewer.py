@@ -106,21 +106,21 @@ def test_viewer_controls_offscreen(run_folder, tmp_path):
     try:
         ps.look_at((0.05, -0.05, 0.03), (0.0, 0.0, 0.0))
         ps.frame_tick()
-        assert viewer._drawn == (0, 0, False) and ps.has_point_cloud(FILM)
-        first_view = viewer._view
+        assert viewer.drawn == (0, 0, False) and ps.has_point_cloud(FILM)
+        first_view = viewer.drawn_view
         ps.look_at((0.0, -0.01, 0.06), (0.0, 0.0, 0.0))  # the colours follow the camera
         ps.frame_tick()
-        assert viewer._view != first_view
+        assert viewer.drawn_view != first_view
         viewer.step(1)
         viewer.choice = viewer.choices.index("thickness_nm")
         viewer.global_range = True
         ps.frame_tick()
-        assert viewer._drawn == (1, viewer.choice, True)
+        assert viewer.drawn == (1, viewer.choice, True)
         lo, hi = viewer.run.value_range("thickness_nm")
         assert 400 < lo < hi < 600
         viewer.playing, viewer.loop, viewer.fps = True, True, 60
         for _ in range(6):
-            viewer._last_step = 0.0  # due for the next frame
+            viewer.last_step_time = 0.0  # due for the next frame
             ps.frame_tick()
         assert viewer.playing and viewer.frame == (1 + 6) % 3  # wrapped round
         viewer.loop = False

@@ -442,9 +442,9 @@ class _Viewer:
         self.home = Camera(tuple(target + WINDOW_PULLBACK * (eye - target)), home.target,
                            home.up, home.fov_deg)
         self.message = ""
-        self._drawn: tuple | None = None  # (frame, choice, global range) on screen
-        self._view: tuple | None = None  # the camera the interference colours were made for
-        self._last_step = time.perf_counter()
+        self.drawn: tuple | None = None  # (frame, choice, global range) on screen
+        self.drawn_view: tuple | None = None  # the camera the interference colours were made for
+        self.last_step_time = time.perf_counter()
 
     @property
     def color_by(self) -> str | None:
@@ -465,7 +465,7 @@ class _Viewer:
         eye, look = self._camera()
         view = tuple(np.round(eye if eye is not None else look, 9))
         interference = self.color_by is None
-        if state == self._drawn and (not interference or view == self._view):
+        if state == self.drawn and (not interference or view == self.drawn_view):
             return
         frame = self.run.frame(self.frame)
         color_by = self.color_by
@@ -481,8 +481,8 @@ class _Viewer:
         value_range = (self.run.value_range(color_by)
                        if color_by is not None and self.global_range else None)
         _draw(self.ps, frame, color_by, eye=eye, look_dir=look, value_range=value_range,
-              restyle=state != self._drawn)
-        self._drawn, self._view = state, view
+              restyle=state != self.drawn)
+        self.drawn, self.drawn_view = state, view
 
     def step(self, delta: int) -> None:
         """Go ``delta`` frames on (wrapping round when playing with Loop on)."""
@@ -507,11 +507,11 @@ class _Viewer:
         if not psim.GetIO().WantCaptureKeyboard:
             self._keys(psim)
         now = time.perf_counter()
-        if self.playing and now - self._last_step >= 1.0 / self.fps:
+        if self.playing and now - self.last_step_time >= 1.0 / self.fps:
             self.step(1)
-            self._last_step = now
+            self.last_step_time = now
         elif not self.playing:
-            self._last_step = now
+            self.last_step_time = now
         self.update()
 
     def _panel(self, psim: Any) -> None:
