@@ -141,15 +141,34 @@ class PointSurface:
         neighbors = query_radius(build_grid(positions, self.support_radius), state.positions)
         return Ghosts(positions, volumes, sources, neighbors)
 
-    @cached_property
-    def _thickness_compensated(self) -> np.ndarray:
+    def source_sum(self, kernel, source_fields: tuple[np.ndarray, ...], *args):
+        """A pair sum over every particle's sources: its tangential neighbours and, near a
+        wire, its rims' mirror ghosts, which carry the fields of the particles they mirror.
+        This is the one place the ghosts enter a pair sum.
+
+        ``kernel(offsets, indices, source_positions, source_volumes, *source_fields, *args)``
+        is a back-end pair kernel (CSR lists of sources per particle; positions in m, volumes
+        in m^3); ``source_fields`` are per-particle arrays (N, ...) that the ghosts take from
+        their particles. Returns the kernel's array, or tuple of arrays, summed over both
+        source sets.
+        """
+        nb, state = self.neighbors, self.state
+        total = kernel(nb.offsets, nb.indices, state.positions, state.volumes, *source_fields,
+                       *args)
         ghosts = self.ghosts
         if ghosts is None:
-            return self._thickness_raw
-        return self._thickness_raw + projected_density(
-            ghosts.neighbors.offsets, ghosts.neighbors.indices, ghosts.positions,
-            ghosts.volumes, self.state.positions, self.normals, self.support_radius,
-            self.kernel.code)
+            return total
+        g = ghosts.sources
+        extra = kernel(ghosts.neighbors.offsets, ghosts.neighbors.indices, ghosts.positions,
+                       ghosts.volumes, *(f[g] for f in source_fields), *args)
+        if isinstance(total, tuple):
+            return tuple(a + b for a, b in zip(total, extra, strict=True))
+        return total + extra
+
+    @cached_property
+    def _thickness_compensated(self) -> np.ndarray:
+        return self.source_sum(projected_density, (), self.state.positions, self.normals,
+                               self.support_radius, self.kernel.code)
 
     @cached_property
     def areas(self) -> np.ndarray:

@@ -10,6 +10,7 @@ checkpoint runs no code from it.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import hashlib
 import io
@@ -152,6 +153,11 @@ def load_checkpoint(path: Path, model: Model, scene_hash: str,
         None if g["reference"] is None else np.array([float.fromhex(v) for v in g["reference"]]),
     ) for k, g in enumerate(meta["gas"])]
     stored = {name[6:]: contents[name] for name in contents if name.startswith("field_")}
+    names = [f.name for f in dataclasses.fields(Fields)]
+    if stored and (sorted(stored) != sorted(names)
+                   or any(len(v) != film.count for v in stored.values())):
+        raise CheckpointError(f"{path}: its stored fields ({', '.join(sorted(stored))}) are not "
+                              f"the {film.count} particles' {', '.join(names)}")
     fields = Fields(**stored) if stored else None
     rng = np.random.default_rng()
     rng.bit_generator.state = meta["random_state"]

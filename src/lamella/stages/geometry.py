@@ -71,17 +71,9 @@ def edges(surface: PointSurface, film: FilmState, wire: np.ndarray, kind: int
     """Edge weight (N,), unit direction into the film (N, 3) and kernel coverage (N,) of every
     particle (``topology.edges``); the rims' mirror ghosts count as neighbours, and wire
     particles are never edges. ``kind``: the kernel code."""
-    args = (film.positions, surface.tangent1, surface.tangent2, surface.support_radius, kind)
-    nb = surface.neighbors
-    moment, coverage = edge_moments(nb.offsets, nb.indices, film.positions, film.volumes,
-                                    film.thickness, *args)
-    ghosts = surface.ghosts
-    if ghosts is not None:
-        g = ghosts.sources
-        m2, c2 = edge_moments(ghosts.neighbors.offsets, ghosts.neighbors.indices,
-                              ghosts.positions, ghosts.volumes, film.thickness[g], *args)
-        moment += m2
-        coverage += c2
+    moment, coverage = surface.source_sum(edge_moments, (film.thickness,), film.positions,
+                                          surface.tangent1, surface.tangent2,
+                                          surface.support_radius, kind)
     weight = edge_weight(moment, coverage, surface.support_radius)
     weight[wire] = 0.0
     length = np.sqrt((moment**2).sum(axis=1))

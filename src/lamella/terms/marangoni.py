@@ -72,18 +72,9 @@ class Marangoni(Term):
         thickness, kind = ws.thickness, p.kernel.code
         tension = ws.surface_tension
         pressure = 2.0 * (tension.max() - tension) + self.background_pressure
-        nb = surface.neighbors
-        acc = pair_pressure_acceleration(
-            nb.offsets, nb.indices, film.positions, film.volumes, thickness, pressure,
-            film.positions, surface.tangent1, surface.tangent2, thickness, pressure, p.density,
-            surface.support_radius, kind)
-        ghosts = surface.ghosts
-        if ghosts is not None:
-            g = ghosts.sources
-            acc += pair_pressure_acceleration(
-                ghosts.neighbors.offsets, ghosts.neighbors.indices, ghosts.positions,
-                ghosts.volumes, thickness[g], pressure[g], film.positions, surface.tangent1,
-                surface.tangent2, thickness, pressure, p.density, surface.support_radius, kind)
+        acc = surface.source_sum(pair_pressure_acceleration, (thickness, pressure),
+                                 film.positions, surface.tangent1, surface.tangent2, thickness,
+                                 pressure, p.density, surface.support_radius, kind)
         acc += free_edge_acceleration(model, state, ws, pressure)
         return acc
 
