@@ -42,7 +42,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_render.py --out benchmarks/results/bench_render.json
 
 pictures: $(STAMP)
-	$(PY) -m lamella.render.gallery docs/images
+	$(PY) -m lamella.gallery docs/images
 
 clean:
 	rm -rf $(VENV) $(BLENDER_VENV) build src/*.egg-info .pytest_cache

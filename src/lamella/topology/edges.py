@@ -6,7 +6,8 @@ Detection (PHYSICS.md 3c): the first moment of the neighbour distribution with a
 
 is ~0 inside a film (lattice or disordered) and grows where the support is cut off by a free
 edge; the rims' mirror ghosts complete the support at wires, so a film on a wire has no edge
-there. The coverage c_i = sum_j A_j W_ij is ~1 inside and ~1/2 on an edge.
+there. The coverage c_i = sum_j A_j W_ij is ~1 inside and falls towards 1/2 on the edge line
+(0.79 on the edge row of particles, docs/design/topology.md).
 
 The edge weight w_i = smoothstep((|m_i| - EDGE_LOW) / (EDGE_HIGH - EDGE_LOW)) is exactly 0
 inside a lattice or a mildly disordered film, so nothing below acts on a film without free
@@ -14,18 +15,22 @@ edges; on a 0.2 dx jitter a few interior particles in a thousand get weights of 
 (tests/operators/test_edges.py).
 
 Edge tension (docs/design/topology.md): the film's tangential force is the pair form of the 2-D
-pressure P = 2 (gamma_max - gamma) + p_b (``physics.marangoni``): the real stress 2 gamma minus
+pressure P = 2 (gamma_max - gamma) + p_b (``terms.marangoni``): the real stress 2 gamma minus
 the uniform 2 gamma_max + p_b, which has no force inside a film but a wrong one on a free edge,
-where the pair form pushes outward with about 2 P per length (the symmetric form counts an edge
-twice). The traction put back on edge particles,
+where the pair form pushes outward instead of pulling in. The traction put back on edge
+particles (``edge_traction``),
 
-    a_i = w_i (sigma_i / (rho h_i^2)) sum_j V_j grad_w_ij,     sigma_i = 2 gamma_i + 2 P_i,
+    a_i = w_i (-P_i U_i + 2 gamma_i n_i / (rho h_i sqrt(A_i))),
 
-(sum_j V_j grad_w_ij = grad of the raw thickness sum, pointing into the film) makes the net
-force per edge length 2 gamma_i, pulling into the film. Its sum over the edge particles is
-removed (mass-weighted, edge particles only) so that the total momentum of a film without wires
-is conserved exactly (the continuous traction integrates to zero around every closed edge); a
-film on wires passes its tension to them, and keeps the traction as it is.
+cancels the pair form's push of i's own pressure and pulls with the edge's tension instead.
+U_i is the pair form's acceleration of i when i and its film neighbours all have the pressure 1
+(``physics.marangoni.pair_pressure_acceleration`` on the rows of edge particles only, without
+mirror ghosts), n_i the unit first moment m_i / |m_i| (``Workspace.inward``, into the film),
+and sqrt(A_i) the edge length particle i holds, so that the pull on a particle of mass
+rho h_i A_i is 2 gamma_i sqrt(A_i). On a film without wires the total force sum_i m_i a_i is
+then removed, shared by the edge particles in proportion to w_i m_i, so that momentum is
+conserved exactly (the continuous traction integrates to zero around every closed edge); a film
+on wires passes its tension to them, and keeps the traction as it is.
 
 The retracting rim is a shock (it outruns the Marangoni waves), so approaching pairs in the edge
 band feel Monaghan's artificial viscosity with signal speed sqrt(2 gamma_max / (rho h)) and
@@ -73,13 +78,14 @@ def edge_traction(weight: np.ndarray, inward: np.ndarray, push: np.ndarray,
                   tension: np.ndarray, thickness: np.ndarray, areas: np.ndarray,
                   density: float, conserve: bool = True) -> np.ndarray:
     """(N, 3) accelerations of the free-edge tension, m/s^2 (see the module docstring):
-    w_i (-push_i + 2 gamma_i n_i / (rho h_i sqrt(A_i))), the edge length of particle i taken
-    as sqrt(A_i), with the mass-weighted total removed over the edge particles.
+    a_i = w_i (-push_i + 2 gamma_i n_i / (rho h_i sqrt(A_i))), the edge length of particle i
+    taken as sqrt(A_i); with ``conserve``, then a_i -= w_i F / sum_k w_k m_k, F = sum_k m_k a_k
+    and m_k = rho h_k A_k, so that the total force is zero.
 
-    Args: weight (N,), -; inward (N, 3) unit directions into the film; push (N, 3): the pair
-    form's acceleration from the uniform part of its pressure, m/s^2; tension (N,), N/m;
-    thickness (N,), m; areas (N,), m^2; density: rho, kg/m^3; conserve: remove the total (a
-    film held by wires passes it to them instead).
+    Args: weight (N,) w, -; inward (N, 3) n, unit directions into the film; push (N, 3): P_i U_i,
+    the pair form's acceleration of i were i and its neighbours all at i's pressure P_i, m/s^2;
+    tension (N,), N/m; thickness (N,), m; areas (N,), m^2; density: rho, kg/m^3; conserve:
+    remove the total (a film held by wires passes it to them instead).
     """
     acc = weight[:, None] * (-push + (2.0 * tension / (density * thickness * np.sqrt(areas)))
                              [:, None] * inward)

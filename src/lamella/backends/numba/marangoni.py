@@ -1,6 +1,8 @@
-"""Numba kernel of the Marangoni pair force (wrapped by ``lamella.physics.marangoni``, which
+"""Numba kernel of the Marangoni pair force (re-exported by ``lamella.physics.marangoni``, which
 documents the pair form): a_i = -(1 / rho) sum_j V_j (P_i / thickness_i^2 +
 P_j / thickness_j^2) grad_w_ij in i's tangent plane, m/s^2, with the 2-D pressure P in N/m.
+The Marangoni term (``lamella.terms.marangoni``) passes P = 2 (gamma_max - gamma) + p_b, with
+gamma_max the film's largest tension of the step; the free-edge closure passes P = 1.
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
-"""Numba kernels of the film thickness and the XSPH smoothing (wrapped by
-``lamella.physics.thickness``, which documents them): the projected-density sum
-thickness_i = sum_j V_j W(|P_i (x_i - x_j)|) (m) and the XSPH velocities (m/s).
+"""Numba kernels of the film thickness and the XSPH smoothing (re-exported by
+``lamella.physics.thickness``, which documents the thickness): the projected-density sum
+thickness_i = sum_j V_j W(|P_i (x_i - x_j)|) (m) and the XSPH velocities (m/s,
+``xsph_velocity`` below; used by ``lamella.stages.integrate`` when ``FilmParameters.xsph`` > 0).
 """
 
 from __future__ import annotations
@@ -47,9 +48,9 @@ def xsph_velocity(offsets, indices, positions, normals, volumes, thickness, velo
     v_i + factor sum_j (2 V_j / (thickness_i + thickness_j)) W_ij (v_j - v_i), with W_ij the 2-D
     kernel (1/m^2) of the projected distance.
 
-    The pair weight V_i V_j W_ij / (thickness_i + thickness_j) is symmetric, so
-    sum_i m_i (smoothed - v_i) = 0 on a flat film: the smoothing moves particles without moving
-    the film's centre of mass.
+    With m_i = rho V_i, the mass-weighted pair weight 2 rho V_i V_j W_ij /
+    (thickness_i + thickness_j) is symmetric, so sum_i m_i (smoothed - v_i) = 0 on a flat film
+    (where W_ij = W_ji): the smoothing moves particles without moving the film's centre of mass.
 
     Args: offsets, indices: tangential CSR lists; positions (N, 3), m; normals (N, 3);
     volumes (N,), m^3; thickness (N,), m; velocities (N, 3), m/s; factor: dimensionless;

@@ -1,6 +1,7 @@
-"""The README's pictures: every paper preset run for a few frames and its last frame rendered
-with ``lamella render`` (``python -m lamella.render.gallery docs/images [NAME ...]``, or
-``make pictures``)."""
+"""The README's pictures: every paper preset run for a few frames (``lamella.runner``) and one
+frame rendered from the run folder with ``lamella render`` (``lamella.render`` only reads run
+folders; this module, which makes them, lives beside the runner): ``python -m lamella.gallery
+docs/images [NAME ...]``, or ``make pictures``."""
 
 from __future__ import annotations
 
