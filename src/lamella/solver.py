@@ -174,7 +174,7 @@ class Simulation:
             workspace = geometry(self.model, film, state.clock.steps,
                                  strict=not self.model.topology.enabled)
             if state.fields is not None:
-                workspace = dataclasses.replace(workspace, fields=state.fields)
+                workspace = Workspace.of(workspace.surface, state.fields, workspace.wire)
         state.fields = workspace.fields
         self._state, self._workspace = state, workspace
 

@@ -56,64 +56,33 @@ class Fields:
 
 
 @dataclass(frozen=True, eq=False)
-class Workspace:
-    """The derived data of one step: the surface (neighbours, frames, operators), the fields,
-    and which particles are on wires.
+class Workspace(Fields):
+    """The derived data of one step: the per-particle fields (those of ``Fields``, as
+    attributes), the surface (neighbour lists, oriented frames, operators) and which particles
+    are on wires.
 
-    Attributes:
-        surface: ``PointSurface`` of the film (neighbour lists, oriented frames, operators).
-        fields: the per-particle fields (``Fields``), also readable as properties here.
+    Attributes (besides the fields):
+        surface: ``PointSurface`` of the film.
         wire: particles whose motion is prescribed (RIM or FIXED), (N,) bool.
     """
 
     surface: PointSurface
-    fields: Fields
     wire: np.ndarray
+
+    @classmethod
+    def of(cls, surface: PointSurface, fields: Fields, wire: np.ndarray) -> Workspace:
+        """The workspace of ``surface`` with the per-particle ``fields``."""
+        return cls(surface=surface, wire=wire, **fields.arrays())
+
+    @property
+    def fields(self) -> Fields:
+        """The per-particle fields alone (what ``SimState.fields`` stores)."""
+        return Fields(**{f.name: getattr(self, f.name) for f in fields(Fields)})
 
     @property
     def normals(self) -> np.ndarray:
         """Unit normals of the oriented frames, (N, 3)."""
         return self.surface.normals
-
-    @property
-    def thickness(self) -> np.ndarray:
-        """Film thickness, (N,) m (``Fields.thickness``)."""
-        return self.fields.thickness
-
-    @property
-    def areas(self) -> np.ndarray:
-        """Film areas, (N,) m^2 (``Fields.areas``; see the module docstring)."""
-        return self.fields.areas
-
-    @property
-    def mean_curvature(self) -> np.ndarray:
-        """Mean curvature, (N,) 1/m."""
-        return self.fields.mean_curvature
-
-    @property
-    def concentration(self) -> np.ndarray:
-        """Surfactant concentration per interface, (N,) mol/m^2."""
-        return self.fields.concentration
-
-    @property
-    def surface_tension(self) -> np.ndarray:
-        """Surface tension per interface, (N,) N/m."""
-        return self.fields.surface_tension
-
-    @property
-    def edge_weight(self) -> np.ndarray:
-        """Free-edge weight, (N,) in [0, 1]."""
-        return self.fields.edge_weight
-
-    @property
-    def inward(self) -> np.ndarray:
-        """Unit direction into the film at free edges, (N, 3)."""
-        return self.fields.inward
-
-    @property
-    def defects(self) -> np.ndarray:
-        """Particles due to become droplets, (N,) bool."""
-        return self.fields.defects
 
     @property
     def free(self) -> np.ndarray:

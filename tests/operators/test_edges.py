@@ -25,7 +25,7 @@ def holed_disk(jitter):
 def test_edge_detection_on_a_hole(jitter):
     state = holed_disk(jitter)
     sim = Simulation(state)
-    surface, f = sim.workspace.surface, sim.workspace.fields
+    surface, f = sim.workspace.surface, sim.workspace
     moment, coverage = edge_moments(
         surface.neighbors.offsets, surface.neighbors.indices, state.positions, state.volumes,
         state.thickness, state.positions, surface.tangent1, surface.tangent2,

@@ -63,7 +63,7 @@ def geometry(model: Model, film: FilmState, step: int, *, strict: bool = True) -
     fields = Fields(thickness=thickness, areas=areas, mean_curvature=surface.mean_curvature(),
                     concentration=concentration, surface_tension=tension, edge_weight=weight,
                     inward=inward, defects=defects)
-    return Workspace(surface=surface, fields=fields, wire=wire)
+    return Workspace.of(surface, fields, wire)
 
 
 def edges(surface: PointSurface, film: FilmState, wire: np.ndarray, kind: int

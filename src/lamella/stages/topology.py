@@ -55,7 +55,7 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
     due = [e for e in model.ruptures if time <= e.time < new_time]
     nearest = None
     for _ in range(4):  # a conversion can leave neighbours without film: repeat
-        f = ws.fields
+        f = ws
         free = ~wire_mask(film)
         convert = free & f.defects
         events["film_to_droplet"] += int(convert.sum())
@@ -99,7 +99,7 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
         ws = geometry(model, film, step, strict=False)
         if events.get("film_gone"):
             return film, ws, drops, []
-    f = ws.fields
+    f = ws
     free = ~wire_mask(film)
     inside = f.edge_weight <= 0.5
     if inside.any():  # liquid gathered beyond what a film particle holds drips off
@@ -109,7 +109,7 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
             film, drops = drip(film, drops, f.thickness, np.full(film.count, limit), heavy)
             events["drips"] += int(heavy.sum())
             ws = geometry(model, film, step, strict=False)
-            f = ws.fields
+            f = ws
     interior = (f.edge_weight == 0.0) & ~wire_mask(film)
     film, drops, captured = capture_droplets(film, drops, interior, spacing, t.droplet_capture)
     events["droplet_to_film"] += captured
