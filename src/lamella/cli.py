@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -41,13 +42,28 @@ def _run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("runs") / scene.scene.name
     if not args.quiet:
         print(f"lamella: {scene.scene.name} -> {out}", file=sys.stderr)
+    from lamella.runner import RunInterrupted, RunWriteError
+
     try:
         record = run(scene, out, args.frames, resume=args.resume, overwrite=args.overwrite,
                      quiet=args.quiet, diagnostics=args.diagnostics, scene_source=args.scene)
-    except KeyboardInterrupt:
-        print(f"\nlamella: interrupted; checkpoint written in {out / 'checkpoints'}; continue "
-              f"with: lamella run {args.scene} --out {out} --resume", file=sys.stderr)
+    except RunInterrupted as exc:
+        if exc.checkpoint is None:
+            print("\nlamella: interrupted before the first frame was complete; nothing new was "
+                  "written", file=sys.stderr)
+        else:
+            print(f"\nlamella: interrupted; frames 0-{exc.frame} are complete and "
+                  f"{exc.checkpoint} holds frame {exc.frame}; continue with: lamella run "
+                  f"{args.scene} --out {out} --resume", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except RunWriteError as exc:
+        if exc.frame is None:
+            kept = "no frame of this run is complete"
+        else:
+            kept = (f"run.json lists frames 0-{exc.frame} and the last checkpoint holds frame "
+                    f"{exc.checkpoint}; continue with --resume once there is room")
+        print(f"lamella: cannot write: {exc}; {kept}", file=sys.stderr)
+        return EXIT_FAILURE
     if not args.quiet:
         last = record["frames"][-1]
         print(f"lamella: {len(record['frames']) - 1} frames, t = {last['time']:.6g} s, "
@@ -246,11 +262,13 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"lamella: the run failed: {exc}", file=sys.stderr)
         return EXIT_FAILURE
+    except BrokenPipeError:  # the reader of our output went away (``lamella schema | head``)
+        sys.stdout = open(os.devnull, "w")  # Python's advice: no error at exit
+        return EXIT_FAILURE
     except OSError as exc:
         if args.debug:
             raise
-        print(f"lamella: cannot write: {exc}; the last complete frame and checkpoint are "
-              "kept", file=sys.stderr)
+        print(f"lamella: cannot write: {exc}", file=sys.stderr)
         return EXIT_FAILURE
     except KeyboardInterrupt:
         print("\nlamella: interrupted", file=sys.stderr)

@@ -19,7 +19,8 @@ A run folder holds:
   run's status.
 
 Every file is written to a temporary name and renamed, so a killed run never leaves a
-half-written file. Frame 0 is the state at t = 0.
+half-written file. Frame 0 is the state at t = 0. What a run folder holds after any
+interruption, the lock and what a resume rebuilds: ``docs/design/runs.md``.
 """
 
 from __future__ import annotations
@@ -31,13 +32,18 @@ import math
 import os
 import sys
 import time
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: run folders are not locked
+    fcntl = None
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from lamella.droplets import DropletState
+from lamella.interrupts import DeferredInterrupts
 from lamella.io.atomic import atomic_write_text
 from lamella.io.checkpoint import CheckpointError, jsonable, load_checkpoint, save_checkpoint
 from lamella.io.recorder import FrameView, Recorder
@@ -45,14 +51,98 @@ from lamella.scene.builders import build_simulation
 from lamella.scene.schema import Scene
 from lamella.solver import Simulation
 
-__all__ = ["CheckpointError", "RunFolderError", "droplet_attributes", "frame_attributes",
-           "load_checkpoint", "run", "save_checkpoint"]
+__all__ = ["CheckpointError", "RunFolderError", "RunInterrupted", "RunWriteError",
+           "droplet_attributes", "frame_attributes", "load_checkpoint", "run", "save_checkpoint"]
 
 KIND_NAMES = ("film", "wire")  # the codes of the per-particle 'kind' attribute
 
 
+LOCK_NAME = ".lamella.lock"
+"""The run folder's lock file: held (``flock``) by the process that runs into the folder, and
+holding its process id; the operating system releases it when that process ends."""
+
+
 class RunFolderError(ValueError):
-    """The output folder cannot be used (not writable, or holding another run)."""
+    """The output folder cannot be used (not writable, holding another run, or in use)."""
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM stopped the run. ``checkpoint``: the checkpoint of the last complete
+    frame ``frame`` that the run wrote on its way out (None: the run stopped before its first
+    frame, and nothing was written)."""
+
+    def __init__(self, checkpoint: Path | None, frame: int | None) -> None:
+        super().__init__(str(checkpoint))
+        self.checkpoint, self.frame = checkpoint, frame
+
+
+class RunWriteError(OSError):
+    """A file of the run could not be written. ``frame``: the last frame that ``run.json``
+    lists (None: none), ``checkpoint``: the last checkpoint's frame on disk (None: none)."""
+
+    def __init__(self, error: OSError, frame: int | None, checkpoint: int | None) -> None:
+        super().__init__(error.errno, error.strerror or str(error), error.filename)
+        self.error, self.frame, self.checkpoint = error, frame, checkpoint
+
+    def __str__(self) -> str:
+        return str(self.error)
+
+
+class _FolderLock:
+    """An exclusive lock on a run folder (``LOCK_NAME``), released when the run ends or its
+    process dies (no stale lock survives a crash)."""
+
+    def __init__(self, folder: Path) -> None:
+        self.path, self.stream = folder / LOCK_NAME, None
+
+    def __enter__(self) -> _FolderLock:
+        if fcntl is None:
+            return self
+        stream = open(self.path, "a+", encoding="utf-8")  # held until __exit__
+        try:
+            fcntl.flock(stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            stream.seek(0)
+            holder = stream.read().strip() or "unknown"
+            stream.close()
+            raise RunFolderError(f"{self.path.parent}: in use by lamella process {holder} (its "
+                                 f"lock {self.path}); wait for it to end, stop it, or choose "
+                                 "another --out") from None
+        stream.seek(0)
+        stream.truncate()
+        stream.write(f"{os.getpid()}\n")
+        stream.flush()
+        self.stream = stream
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.stream is not None:
+            fcntl.flock(self.stream, fcntl.LOCK_UN)
+            self.stream.close()
+            self.stream = None
+
+
+def _remove_temporaries(out_dir: Path) -> int:
+    """Remove the temporaries (``.NAME.tmp-PID-RANDOM``, ``io.atomic``) that a killed run left
+    in the run folder; the caller holds its lock, so no live writer owns them. Returns how many."""
+    removed = 0
+    for folder in (out_dir, out_dir / "frames", out_dir / "checkpoints"):
+        for path in folder.glob(".*.tmp-*"):
+            if path.is_file():
+                path.unlink(missing_ok=True)
+                removed += 1
+    return removed
+
+
+def _test_delay(where: str) -> None:
+    """Tests widen the moments they interrupt: ``LAMELLA_TEST_DELAY="frame=0.2,step=0.01"``
+    sleeps that many seconds before each frame's files ("frame"), checkpoint ("checkpoint"),
+    ``run.json`` ("record") or after each step ("step")."""
+    spec = os.environ.get("LAMELLA_TEST_DELAY")
+    if spec:
+        delays = dict(item.split("=") for item in spec.split(","))
+        if where in delays:
+            time.sleep(float(delays[where]))
 
 
 def _version() -> str:
@@ -196,83 +286,134 @@ def run(
 ) -> dict:
     """Run ``scene`` for ``frames`` frames (default: the scene's) into ``out_dir``.
 
-    Returns the run record (what ``run.json`` holds). Raises RunFolderError for an unusable
-    folder, CheckpointError for a bad checkpoint on resume, SimulationError if the run goes
-    unstable (the last frame and checkpoint stay valid), OSError if a file cannot be written;
-    KeyboardInterrupt writes a checkpoint first and is re-raised.
+    Returns the run record (what ``run.json`` holds). The folder is locked for the run (a second
+    run into it is refused, naming the holder's process id). Raises RunFolderError for an
+    unusable folder, CheckpointError for a bad checkpoint on resume, SimulationError if the run
+    goes unstable (the last frame and checkpoint stay valid), RunWriteError if a file cannot be
+    written (it says what is kept); RunInterrupted (a KeyboardInterrupt) after Ctrl-C or
+    SIGTERM, which land only between steps and between frames: the run writes the checkpoint of
+    its last complete frame first.
     """
     out = Path(out_dir)
     total = scene.output.frames if frames is None else int(frames)
     if total < 1:
         raise ValueError(f"frames: {total}; allowed: >= 1")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RunFolderError(f"{out}: not a writable folder ({exc.strerror}); choose another "
+                             "--out") from None
+    with _FolderLock(out):
+        return _run_locked(scene, out, total, resume, overwrite, quiet, diagnostics,
+                           scene_source, on_frame)
+
+
+def _resume_record(out: Path, sim: Simulation, digest: str) -> tuple[dict, int]:
+    """The run record and the frame to continue from: the newest checkpoint restored into
+    ``sim``; ``run.json``'s frames after it dropped, and a frame that the checkpoint holds but
+    ``run.json`` does not yet list (a run killed between the two) added from the checkpoint."""
+    record = json.loads((out / "run.json").read_text())
+    checkpoints = sorted((out / "checkpoints").glob("checkpoint_*.npz"))
+    if not checkpoints:
+        raise CheckpointError(f"{out}/checkpoints: no checkpoint to resume from")
+    restored, first = load_checkpoint(checkpoints[-1], sim.model, digest, tuple(sim.events))
+    sim.restore(restored)
+    record["frames"] = [f for f in record["frames"] if f["frame"] <= first]
+    if not any(f["frame"] == first for f in record["frames"]):
+        record["frames"].append({"frame": first, **_diag_json(sim)})
+    record["checkpoints"] = sorted({c for c in record["checkpoints"] if c <= first} | {first})
+    record["status"] = "running"
+    record.pop("interrupted_checkpoint", None)
+    return record, first
+
+
+def _run_locked(scene: Scene, out: Path, total: int, resume: bool, overwrite: bool, quiet: bool,
+                diagnostics: bool, scene_source: str,
+                on_frame: Callable[[int, Simulation], None] | None) -> dict:
     _prepare(out, resume, overwrite)
+    _remove_temporaries(out)
     digest = scene_hash(scene)
-    sim = build_simulation(scene)
-    record: dict[str, Any]
+    try:
+        sim = build_simulation(scene)
+    except KeyboardInterrupt:
+        raise RunInterrupted(None, None) from None
     first = 0
     if resume:
-        record = json.loads((out / "run.json").read_text())
-        checkpoints = sorted((out / "checkpoints").glob("checkpoint_*.npz"))
-        if not checkpoints:
-            raise CheckpointError(f"{out}/checkpoints: no checkpoint to resume from")
-        restored, first = load_checkpoint(checkpoints[-1], sim.model, digest,
-                                          tuple(sim.events))
-        sim.restore(restored)
-        record["frames"] = [f for f in record["frames"] if f["frame"] <= first]
-        record["checkpoints"] = [c for c in record["checkpoints"] if c <= first]
-        record["status"] = "running"
+        record, first = _resume_record(out, sim, digest)
     else:
         record = {"lamella_version": _version(), "scene_source": scene_source,
                   "scene": scene.model_dump(mode="json"), "scene_hash": digest,
                   "parameters": _params_json(sim), "kind_names": list(KIND_NAMES),
                   "frames": [], "checkpoints": [], "status": "running"}
+    saved = {"frame": first if resume else None, "checkpoint": first if resume else None}
     recorder = Recorder(scene.output).open(out, resume,
                                            [(f["frame"], f["time"]) for f in record["frames"]])
     progress = Progress(total, quiet, diagnostics, sim.steps)
     wall = time.perf_counter()
 
     def write_frame(frame: int) -> None:
+        _test_delay("frame")
         recorder.write_frame(frame, frame_view(sim, scene.output.mesh))
         record["frames"] = [f for f in record["frames"] if f["frame"] != frame] + [
             {"frame": frame, **_diag_json(sim)}]
 
     def checkpoint(frame: int) -> Path:
+        _test_delay("checkpoint")
         path = out / "checkpoints" / f"checkpoint_{frame:05d}.npz"
         save_checkpoint(path, sim.sim_state, frame, digest)
+        saved["checkpoint"] = frame
         if frame not in record["checkpoints"]:
             record["checkpoints"].append(frame)
         return path
 
     def save_record(status: str) -> None:
+        _test_delay("record")
         record["status"] = status
         record["timings"] = {**sim.timings, "wall_s": time.perf_counter() - wall}
         atomic_write_text(out / "run.json", json.dumps(jsonable(record), indent=1) + "\n")
+        saved["frame"] = record["frames"][-1]["frame"] if record["frames"] else None
+
+    def between_steps() -> None:
+        _test_delay("step")
+        interrupts.check()
 
     frame = first
     snapshot = (sim.snapshot(), sim.workspace)
     try:
-        if not resume:
-            write_frame(0)
-            checkpoint(0)
-            save_record("running")
-        while frame < total:
-            sim.advance(scene.output.frame_time)
-            frame += 1
-            write_frame(frame)
-            snapshot = (sim.snapshot(), sim.workspace)
-            if frame % scene.output.checkpoint_every == 0 or frame == total:
-                checkpoint(frame)
-            save_record("running")
-            progress.frame(frame, sim, first)
-            if on_frame is not None:
-                on_frame(frame, sim)
+        with DeferredInterrupts() as interrupts:
+            if not resume:
+                write_frame(0)
+                checkpoint(0)
+                save_record("running")
+                interrupts.check()
+            while frame < total:
+                sim.advance(scene.output.frame_time, between_steps)
+                frame += 1
+                write_frame(frame)
+                snapshot = (sim.snapshot(), sim.workspace)
+                if frame % scene.output.checkpoint_every == 0 or frame == total:
+                    checkpoint(frame)
+                save_record("running")
+                progress.frame(frame, sim, first)
+                if on_frame is not None:
+                    on_frame(frame, sim)
+                interrupts.check()
     except KeyboardInterrupt:
-        # the checkpoint holds the last complete frame, so that a resumed run equals an
+        if saved["frame"] is None:  # before frame 0 was complete: nothing to continue from
+            raise RunInterrupted(None, None) from None
+        # the checkpoint of the last complete frame, so that a resumed run equals an
         # uninterrupted one
         sim.restore(*snapshot)
-        record["interrupted_checkpoint"] = str(checkpoint(frame))
+        path = checkpoint(frame)
+        record["interrupted_checkpoint"] = str(path)
         save_record("interrupted")
-        raise
+        raise RunInterrupted(path, frame) from None
+    except OSError as exc:
+        try:
+            save_record("failed")
+        except OSError:
+            pass
+        raise RunWriteError(exc, saved["frame"], saved["checkpoint"]) from exc
     except Exception:
         try:
             save_record("failed")

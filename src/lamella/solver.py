@@ -357,9 +357,11 @@ class Simulation:
         self.timings[change_topology.__name__] += time.perf_counter() - start
         return dt
 
-    def advance(self, duration: float) -> int:
+    def advance(self, duration: float, between_steps: Callable[[], None] | None = None) -> int:
         """Advance by ``duration`` s in stable steps, the last one shortened so that the time
-        lands exactly on the current time + ``duration``; returns the number of steps."""
+        lands exactly on the current time + ``duration``; returns the number of steps.
+        ``between_steps`` is called after every step but the last (the runner checks for
+        interrupts there)."""
         if not (isinstance(duration, numbers.Real) and math.isfinite(duration)
                 and duration > 0.0):
             raise ValueError(f"duration: {duration!r}; allowed: a finite value > 0 s")
@@ -376,6 +378,8 @@ class Simulation:
             else:  # split the last two steps evenly rather than leave a sliver
                 self._step(0.5 * remaining, bound)
             taken += 1
+            if between_steps is not None and self.time < target:
+                between_steps()
         return taken
 
     def relax(self, duration: float, damping_time: float) -> None:

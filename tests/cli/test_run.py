@@ -108,17 +108,17 @@ def test_ctrl_c_writes_a_checkpoint_and_resume_continues(tmp_path, monkeypatch, 
     real = Simulation.advance
     calls = {"n": 0}
 
-    def interrupt(self, duration):
+    def interrupt(self, duration, between_steps=None):
         calls["n"] += 1
         if calls["n"] == 3:
             real(self, 0.5 * duration)  # in the middle of frame 3
             raise KeyboardInterrupt
-        return real(self, duration)
+        return real(self, duration, between_steps)
 
     monkeypatch.setattr(Simulation, "advance", interrupt)
     assert cli("--frames", "4", "--out", str(tmp_path / "run")) == 130
     err = capsys.readouterr().err
-    assert "checkpoint written" in err and "--resume" in err
+    assert "frames 0-2 are complete" in err and "holds frame 2" in err and "--resume" in err
     record = json.loads((tmp_path / "run" / "run.json").read_text())
     assert record["status"] == "interrupted" and record["checkpoints"][-1] == 2
     monkeypatch.setattr(Simulation, "advance", real)
