@@ -190,8 +190,35 @@ def test_a_write_error_on_frame_0_says_no_frame_is_complete(tmp_path, monkeypatc
     assert "kept" not in err
 
 
-def test_a_closed_pipe_is_not_reported_as_a_write_failure():
-    result = subprocess.run(f"{sys.executable} -m lamella schema | head -c 10", shell=True,
-                            capture_output=True, text=True)
-    assert result.stdout and "cannot write" not in result.stderr and "kept" not in result.stderr
-    assert "Traceback" not in result.stderr, result.stderr
+class ClosedPipe:
+    """A stdout whose reader went away (``lamella schema | head``)."""
+
+    def write(self, text):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    def flush(self):
+        pass
+
+
+def test_a_closed_pipe_is_not_reported_as_a_write_failure(monkeypatch, capsys):
+    monkeypatch.setattr(sys, "stdout", ClosedPipe())
+    assert main(["schema"]) == 1
+    err = capsys.readouterr().err
+    assert "cannot write" not in err and "kept" not in err and "frame" not in err, err
+
+
+def test_resume_adds_the_frame_a_checkpoint_holds_that_run_json_does_not_list(tmp_path):
+    """kill -9 between a checkpoint's rename and the run.json that lists its frame, made
+    exactly: a complete run whose run.json is put back one frame."""
+    scene = load_scene("oscillating_bubble", SETTINGS)
+    runner.run(scene, tmp_path / "full", 4)
+    out = tmp_path / "run"
+    runner.run(scene, out, 4)
+    record = json.loads((out / "run.json").read_text())
+    record["frames"] = record["frames"][:-1]  # frame 4's files and checkpoint are on disk
+    record["checkpoints"] = record["checkpoints"][:-1]
+    record["status"] = "running"
+    (out / "run.json").write_text(json.dumps(record))
+    runner.run(scene, out, 4, resume=True)
+    assert outputs(out) == outputs(tmp_path / "full")
+    assert frames_of(out) == frames_of(tmp_path / "full")
