@@ -9,7 +9,7 @@ from typing import TypeVar
 
 import numpy as np
 
-__all__ = ["as_array", "as_triangles", "parse_enum", "positive", "require_finite",
+__all__ = ["as_array", "as_triangles", "parse_enum", "positive", "require_finite", "seed",
            "unit_normals"]
 
 E = TypeVar("E", bound=enum.Enum)
@@ -68,6 +68,15 @@ def positive(name: str, value: object, unit: str) -> float:
     if not math.isfinite(number) or number <= 0.0:
         raise ValueError(f"{name}: {number!r}; allowed: a finite value > 0 {unit}")
     return number
+
+
+def seed(value: object, name: str = "seed") -> int:
+    """``value`` as a seed of NumPy's generators: an integer >= 0 (not a bool), else ValueError
+    naming ``name``."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer) \
+            or value < 0:
+        raise ValueError(f"{name}: {value!r}; allowed: an integer >= 0")
+    return int(value)
 
 
 def parse_enum(enum_type: type[E], value: object, name: str) -> E:

@@ -20,6 +20,8 @@ NumPy.
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -154,7 +156,31 @@ def mirror_ghosts(
 #
 # A motion maps a wire particle's rest position x0 (at t = 0) to its position x(t) and velocity
 # v(t). The particles flagged RIM follow it exactly; their velocities are prescribed, not
-# integrated, so a moving wire drags the film through the forces its neighbours feel.
+# integrated, so a moving wire drags the film through the forces its neighbours feel. Motions
+# and obstacles check their arguments on construction (ValueError ``name: value; allowed: ...``)
+# and keep vectors as tuples of three floats.
+
+
+def _vector(name: str, value: object, unit: str, nonzero: bool = False
+            ) -> tuple[float, float, float]:
+    """``value`` as three finite floats (not all zero if ``nonzero``), else ValueError."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        array = np.full(1, math.nan)
+    if array.shape != (3,) or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name}: {value!r}; allowed: three finite numbers, {unit}")
+    if nonzero and not np.any(array):
+        raise ValueError(f"{name}: {value!r}; allowed: a non-zero vector")
+    return float(array[0]), float(array[1]), float(array[2])
+
+
+def _finite(name: str, value: object, unit: str) -> float:
+    """``value`` as a finite float (a real number, not a bool), else ValueError."""
+    if not (isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+            and math.isfinite(value)):
+        raise ValueError(f"{name}: {value!r}; allowed: a finite number, {unit}")
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -172,6 +198,9 @@ class Translation:
 
     velocity: tuple[float, float, float]
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "velocity", _vector("velocity", self.velocity, "m/s"))
+
     def at(self, rest: np.ndarray, time: float) -> tuple[np.ndarray, np.ndarray]:
         velocity = np.asarray(self.velocity, dtype=np.float64)
         return rest + time * velocity, np.broadcast_to(velocity, rest.shape).copy()
@@ -185,6 +214,13 @@ class Rotation:
     center: tuple[float, float, float]
     axis: tuple[float, float, float]
     angular_velocity: float
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "center", _vector("center", self.center, "m"))
+        set_(self, "axis", _vector("axis", self.axis, "a direction", nonzero=True))
+        set_(self, "angular_velocity", _finite("angular_velocity", self.angular_velocity,
+                                               "rad/s"))
 
     def at(self, rest: np.ndarray, time: float) -> tuple[np.ndarray, np.ndarray]:
         axis = np.asarray(self.axis, dtype=np.float64)
@@ -207,6 +243,22 @@ class ScriptedPath:
 
     displacement: object  # Callable[[float], ArrayLike]
     step: float = 1e-6
+
+    def __post_init__(self) -> None:
+        if not callable(self.displacement):
+            raise ValueError(f"displacement: {self.displacement!r}; allowed: a function of the "
+                             "time (s) returning three finite numbers, m")
+        object.__setattr__(self, "step", positive("step", self.step, "s"))
+        try:
+            start = np.asarray(self.displacement(0.0), dtype=np.float64)  # type: ignore
+        except Exception as exc:  # the user's function: say which argument failed, and how
+            raise ValueError(f"displacement: calling it with t = 0.0 s failed "
+                             f"({type(exc).__name__}: {exc}); allowed: a function of the time "
+                             "(s) returning three finite numbers, m") from None
+        if start.shape != (3,) or np.any(start != 0.0):
+            raise ValueError(f"displacement(0.0): {start.tolist()!r}; allowed: (0, 0, 0) m: the "
+                             "wire starts at its rest position")
+        self.at(np.zeros((1, 3)), 0.0)  # and its values just after t = 0 are usable
 
     def at(self, rest: np.ndarray, time: float) -> tuple[np.ndarray, np.ndarray]:
         move = self.displacement  # type: ignore[assignment]
@@ -244,6 +296,11 @@ class PlaneObstacle:
     point: tuple[float, float, float]
     normal: tuple[float, float, float]
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "point", _vector("point", self.point, "m"))
+        object.__setattr__(self, "normal", _vector("normal", self.normal, "a direction",
+                                                   nonzero=True))
+
     def distance(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Signed distance (m, negative inside) and outward unit normal of each position."""
         n = np.asarray(self.normal, dtype=np.float64)
@@ -263,6 +320,10 @@ class SphereObstacle:
     center: tuple[float, float, float]
     radius: float
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", _vector("center", self.center, "m"))
+        object.__setattr__(self, "radius", positive("radius", self.radius, "m"))
+
     def distance(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         r = positions - np.asarray(self.center, dtype=np.float64)
         length = np.maximum(np.linalg.norm(r, axis=1), 1e-300)
@@ -278,6 +339,15 @@ class BoxObstacle:
 
     lower: tuple[float, float, float]
     upper: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        lower, upper = _vector("lower", self.lower, "m"), _vector("upper", self.upper, "m")
+        axes = [axis for axis, lo, hi in zip("xyz", lower, upper, strict=True) if not lo < hi]
+        if axes:
+            raise ValueError(f"upper: {self.upper!r} is not above lower {self.lower!r} in "
+                             f"{', '.join(axes)}; allowed: upper > lower in every component, m")
+        object.__setattr__(self, "lower", lower)
+        object.__setattr__(self, "upper", upper)
 
     def distance(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         lo = np.asarray(self.lower, dtype=np.float64)

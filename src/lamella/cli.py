@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -26,6 +27,22 @@ def _overrides(pairs: list[str]) -> dict:
     return dict(parse_override(p) for p in pairs or ())
 
 
+PLAIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
+"""A scene name that can be a folder name: 1 to 100 letters, digits, '.', '_', '-', starting
+with a letter or digit (no separator, no '..', no absolute path)."""
+
+
+def _default_out(name: str) -> Path:
+    """The default run folder ``runs/<scene name>``; BadInput unless the name is plain
+    (``PLAIN_NAME``), so that it cannot point outside ``runs/``."""
+    if not PLAIN_NAME.fullmatch(name):
+        raise BadInput(f"scene.name {name!r}: the default run folder is runs/<scene.name>, so "
+                       "the name must be plain: 1 to 100 letters, digits, '.', '_' or '-', "
+                       "starting with a letter or digit (no '/', no '..'); rename the scene or "
+                       "pass --out")
+    return Path("runs") / name
+
+
 def _run(args: argparse.Namespace) -> int:
     from lamella.runner import run
     from lamella.scene import load_scene
@@ -39,7 +56,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.frames is not None and args.frames < 1:
         raise BadInput(f"--frames {args.frames}: allowed >= 1")
     scene = load_scene(args.scene, _overrides(args.set))
-    out = Path(args.out) if args.out else Path("runs") / scene.scene.name
+    out = Path(args.out) if args.out else _default_out(scene.scene.name)
     if not args.quiet:
         print(f"lamella: {scene.scene.name} -> {out}", file=sys.stderr)
     from lamella.runner import RunInterrupted, RunWriteError
@@ -91,31 +108,42 @@ def _schema(_: argparse.Namespace) -> int:
 
 def _validate(args: argparse.Namespace) -> int:
     from lamella.scene import load_scene
+    from lamella.scene.builders import prepare_simulation
 
+    # the checks of 'lamella run' before it starts: the particles are built, not stepped
     scene = load_scene(args.file, _overrides(args.set))
+    sim = prepare_simulation(scene)
+    dt, bound = sim.stable_dt()
     print(f"{args.file}: valid scene {scene.scene.name!r} ({scene.geometry.kind}, "
-          f"spacing {scene.geometry.spacing} m, {scene.output.frames} frames of "
-          f"{scene.output.frame_time} s)")
+          f"{sim.state.count} particles at spacing {scene.geometry.spacing} m, "
+          f"{scene.output.frames} frames of {scene.output.frame_time} s; stable dt at t = 0 "
+          f"{dt:.3g} s, the {bound} bound)")
     return EXIT_OK
 
 
 def _info(args: argparse.Namespace) -> int:
+    from lamella.io.runrecord import RunRecordError, read_run_record
+
     folder = Path(args.run_dir)
+    if not folder.is_dir():
+        raise BadInput(f"{folder}: no such run folder")
     try:
-        record = json.loads((folder / "run.json").read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise BadInput(f"{folder}: not a run folder ({exc})") from None
-    frames = record.get("frames", [])
+        record = read_run_record(folder / "run.json")
+    except RunRecordError as exc:
+        raise BadInput(f"{folder}: not a readable run folder: {exc}") from None
+    frames = record["frames"]
     last = frames[-1] if frames else {}
     print(f"run folder {folder}")
     print(f"  scene        {record['scene']['scene']['name']} ({record.get('scene_source', '')})")
-    print(f"  status       {record.get('status')}, lamella {record.get('lamella_version')}")
+    print(f"  status       {record['status']}, lamella {record['lamella_version']}")
     print(f"  frames       {len(frames)} (0 to {last.get('frame')}), t = {last.get('time')} s, "
           f"{last.get('steps')} steps")
     print(f"  particles    {last.get('particle_count')}")
-    print(f"  checkpoints  {record.get('checkpoints')}")
+    print(f"  checkpoints  {record['checkpoints']}")
     count = len(list((folder / "frames").glob("*.vtp")))
-    print(f"  files        film.pvd, film.usdc, frames/*.vtp ({count}), run.json")
+    layers = len(list((folder / "frames").glob("film_[0-9]*.usdc")))
+    print(f"  files        film.pvd, film.usdc, frames/*.vtp ({count}), frames/film_*.usdc "
+          f"({layers}), run.json")
     return EXIT_OK
 
 
@@ -243,6 +271,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
+    from lamella.io.runrecord import RunRecordError
     from lamella.render.frames import RenderError
     from lamella.runner import CheckpointError, RunFolderError
     from lamella.scene.load import SceneError
@@ -252,7 +281,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.handler(args))
-    except (BadInput, SceneError, RunFolderError, CheckpointError, RenderError) as exc:
+    except (BadInput, SceneError, RunFolderError, RunRecordError, CheckpointError,
+            RenderError) as exc:
         if args.debug:
             raise
         print(f"lamella: error: {exc}", file=sys.stderr)

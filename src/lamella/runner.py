@@ -10,8 +10,10 @@ A run folder holds:
   (mol); written for every frame, also with no droplets, so that the series is regular;
 - ``frames/surface_NNNNN.vtp`` and ``.ply`` and ``surface.pvd``: the film's triangle mesh
   (vertices at the particles, the same attributes) when ``output.mesh`` is on;
-- ``film.usdc``: the same frames as time-sampled USD points with primvars (Houdini, Blender),
-  the droplets as the points ``/film/droplets`` (widths = diameters 2 r);
+- ``film.usdc``: the same frames as USD points with primvars (Houdini, Blender), the droplets as
+  the points ``/film/droplets`` (widths = diameters 2 r): a small top-level file that reaches
+  one layer per frame, ``frames/film_NNNNN.usdc``, through value clips
+  (``frames/film_manifest.usda``);
 - ``checkpoints/checkpoint_NNNNN.npz``: the simulation state every ``checkpoint_every`` frames
   (and at the end, and on Ctrl-C), with a SHA-256 checksum that is verified on loading;
 - ``run.json``: the scene as resolved, lamella's version, the parameters, timings, the
@@ -47,6 +49,7 @@ from lamella.interrupts import DeferredInterrupts
 from lamella.io.atomic import atomic_write_text
 from lamella.io.checkpoint import CheckpointError, jsonable, load_checkpoint, save_checkpoint
 from lamella.io.recorder import FrameView, Recorder
+from lamella.io.runrecord import RunRecordError, read_run_record
 from lamella.scene.builders import build_simulation
 from lamella.scene.schema import Scene
 from lamella.solver import Simulation
@@ -213,11 +216,20 @@ def _prepare(out_dir: Path, resume: bool, overwrite: bool) -> None:
         raise RunFolderError(f"{out_dir}: holds another run; pass --resume to continue it or "
                              "--overwrite to replace it")
     if overwrite and not resume:
-        for sub in ("frames", "checkpoints"):
-            for old in (out_dir / sub).glob("*"):
-                old.unlink()
-        for name in ("film.pvd", "droplets.pvd", "surface.pvd", "film.usdc", "run.json"):
-            (out_dir / name).unlink(missing_ok=True)
+        # only lamella's files go, and only from a lamella run (or a folder of lamella's files)
+        from lamella.io.runrecord import RunRecordError, lamella_files, read_run_record
+
+        ours, others = lamella_files(out_dir)
+        if others:
+            try:
+                read_run_record(out_dir / "run.json")
+            except RunRecordError as exc:
+                raise RunFolderError(
+                    f"{out_dir}: not a lamella run folder ({exc}), and it holds "
+                    f"{others[0].relative_to(out_dir)}; --overwrite replaces only a lamella run: "
+                    "choose another --out") from None
+        for old in ours:
+            old.unlink(missing_ok=True)
     (out_dir / "frames").mkdir(exist_ok=True)
     (out_dir / "checkpoints").mkdir(exist_ok=True)
 
@@ -298,25 +310,34 @@ def run(
     total = scene.output.frames if frames is None else int(frames)
     if total < 1:
         raise ValueError(f"frames: {total}; allowed: >= 1")
+    try:  # first, so that a scene refused while it is built leaves no folder behind
+        sim = build_simulation(scene)
+    except KeyboardInterrupt:
+        raise RunInterrupted(None, None) from None
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise RunFolderError(f"{out}: not a writable folder ({exc.strerror}); choose another "
                              "--out") from None
     with _FolderLock(out):
-        return _run_locked(scene, out, total, resume, overwrite, quiet, diagnostics,
+        return _run_locked(scene, sim, out, total, resume, overwrite, quiet, diagnostics,
                            scene_source, on_frame)
 
 
-def _resume_record(out: Path, sim: Simulation, digest: str) -> tuple[dict, int]:
+def _resume_record(out: Path, sim: Simulation, digest: str, scene_frame_time: float
+                   ) -> tuple[dict, int]:
     """The run record and the frame to continue from: the newest checkpoint restored into
     ``sim``; ``run.json``'s frames after it dropped, and a frame that the checkpoint holds but
     ``run.json`` does not yet list (a run killed between the two) added from the checkpoint."""
-    record = json.loads((out / "run.json").read_text())
+    try:
+        record = read_run_record(out / "run.json")
+    except RunRecordError as exc:
+        raise RunFolderError(str(exc)) from None
     checkpoints = sorted((out / "checkpoints").glob("checkpoint_*.npz"))
     if not checkpoints:
         raise CheckpointError(f"{out}/checkpoints: no checkpoint to resume from")
-    restored, first = load_checkpoint(checkpoints[-1], sim.model, digest, tuple(sim.events))
+    restored, first = load_checkpoint(checkpoints[-1], sim.model, digest, tuple(sim.events),
+                                      frame_time=scene_frame_time)
     sim.restore(restored)
     record["frames"] = [f for f in record["frames"] if f["frame"] <= first]
     if not any(f["frame"] == first for f in record["frames"]):
@@ -327,19 +348,15 @@ def _resume_record(out: Path, sim: Simulation, digest: str) -> tuple[dict, int]:
     return record, first
 
 
-def _run_locked(scene: Scene, out: Path, total: int, resume: bool, overwrite: bool, quiet: bool,
-                diagnostics: bool, scene_source: str,
+def _run_locked(scene: Scene, sim: Simulation, out: Path, total: int, resume: bool,
+                overwrite: bool, quiet: bool, diagnostics: bool, scene_source: str,
                 on_frame: Callable[[int, Simulation], None] | None) -> dict:
     _prepare(out, resume, overwrite)
     _remove_temporaries(out)
     digest = scene_hash(scene)
-    try:
-        sim = build_simulation(scene)
-    except KeyboardInterrupt:
-        raise RunInterrupted(None, None) from None
     first = 0
     if resume:
-        record, first = _resume_record(out, sim, digest)
+        record, first = _resume_record(out, sim, digest, scene.output.frame_time)
     else:
         record = {"lamella_version": _version(), "scene_source": scene_source,
                   "scene": scene.model_dump(mode="json"), "scene_hash": digest,

@@ -34,6 +34,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from lamella._validate import positive
+from lamella._validate import seed as as_seed
 from lamella.boundary import CircleRim, PolygonRim, Rim
 from lamella.state import FilmState, ParticleFlag, orthogonal_tangent
 
@@ -76,9 +77,11 @@ CATENOID_MAX_ASPECT = 2.0 * _X_CRITICAL / math.cosh(_X_CRITICAL)  # max separati
 
 
 def _check(
-    spacing: float, size: float, size_name: str, thickness: float, jitter: float
+    spacing: float, size: float, size_name: str, thickness: float, jitter: float, seed: object
 ) -> tuple[float, float, float]:
-    """Validated (spacing, thickness, jitter); spacing must be below the film's size."""
+    """Validated (spacing, thickness, jitter); spacing must be below the film's size; the seed
+    an integer >= 0 (checked even without jitter, where it is not used)."""
+    as_seed(seed)
     spacing = positive("spacing", spacing, "m")
     if spacing >= size:
         raise ValueError(f"spacing: {spacing!r} m; allowed: < {size_name} = {size!r} m")
@@ -164,7 +167,7 @@ def sphere(radius: float, spacing: float, thickness: float = DEFAULT_THICKNESS, 
     normals, each particle carrying the area 4 pi R^2 / N (m^2). No rims.
     """
     radius = positive("radius", radius, "m")
-    spacing, thickness, jitter = _check(spacing, radius, "radius", thickness, jitter)
+    spacing, thickness, jitter = _check(spacing, radius, "radius", thickness, jitter, seed)
     c = np.asarray(center, dtype=np.float64)
     if c.shape != (3,) or not np.all(np.isfinite(c)):
         raise ValueError(f"center: {center!r}; allowed: 3 finite coordinates (m)")
@@ -190,7 +193,7 @@ def hemisphere(radius: float, spacing: float, thickness: float = DEFAULT_THICKNE
     areas sum to 2 pi R^2 (1 + sin(ds / (2 R))). Outward normals.
     """
     radius = positive("radius", radius, "m")
-    spacing, thickness, jitter = _check(spacing, radius, "radius", thickness, jitter)
+    spacing, thickness, jitter = _check(spacing, radius, "radius", thickness, jitter, seed)
     k_max = max(1, round(math.pi * radius / (2.0 * spacing)))
     ds = math.pi * radius / (2.0 * k_max)
     elevation = 0.5 * math.pi * np.arange(k_max + 1) / k_max
@@ -221,7 +224,7 @@ def disk(radius: float, spacing: float, thickness: float = DEFAULT_THICKNESS,
     wire, so the areas sum to pi (R + dr/2)^2.
     """
     radius = positive("radius", radius, "m")
-    spacing, thickness, jitter = _check(spacing, radius, "radius", thickness, jitter)
+    spacing, thickness, jitter = _check(spacing, radius, "radius", thickness, jitter, seed)
     k_max = max(1, round(radius / spacing))
     dr = radius / k_max
     k = np.arange(k_max + 1)
@@ -243,7 +246,7 @@ def square(side: float, spacing: float, thickness: float = DEFAULT_THICKNESS,
     h^2, so the areas sum to (side + h)^2.
     """
     side = positive("side", side, "m")
-    spacing, thickness, jitter = _check(spacing, side, "side", thickness, jitter)
+    spacing, thickness, jitter = _check(spacing, side, "side", thickness, jitter, seed)
     m = max(1, round(side / spacing))
     h = side / m
     line = np.linspace(-0.5 * side, 0.5 * side, m + 1)
@@ -287,7 +290,8 @@ def catenoid(ring_radius: float, separation: float, spacing: float,
     """
     ring_radius = positive("ring_radius", ring_radius, "m")
     separation = positive("separation", separation, "m")
-    spacing, thickness, jitter = _check(spacing, ring_radius, "ring_radius", thickness, jitter)
+    spacing, thickness, jitter = _check(spacing, ring_radius, "ring_radius", thickness, jitter,
+                                        seed)
     a = catenoid_parameter(ring_radius, separation)
     half_z = 0.5 * separation
     total = 2.0 * a * math.sinh(half_z / a)
@@ -396,7 +400,8 @@ def ellipsoid(semi_axes: Sequence[float], spacing: float, thickness: float = DEF
     sum to the quadrature area exactly.
     """
     a, b, c = _semi_axes(semi_axes)
-    spacing, thickness, jitter = _check(spacing, min(a, b, c), "min(semi_axes)", thickness, jitter)
+    spacing, thickness, jitter = _check(spacing, min(a, b, c), "min(semi_axes)", thickness,
+                                        jitter, seed)
     axes = np.array([a, b, c])
     area = ellipsoid_area((a, b, c))
     n = max(4, round(area / spacing**2))

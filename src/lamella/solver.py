@@ -32,6 +32,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from lamella._validate import seed as as_seed
 from lamella.droplets import DropletState, coalesce
 from lamella.errors import SimulationError
 from lamella.model import Boundaries, Model, Wire, wire_mask
@@ -122,6 +123,7 @@ class Simulation:
 
     def _setup(self, model: Model, state: FilmState, enclosed, outside_pressure: float,
                adiabatic_index: float, gas_reference, seed: int) -> None:
+        seed = as_seed(seed)
         film = state.copy()
         try:
             ws = geometry(model, film, 0)

@@ -197,13 +197,29 @@ class FilmState:
             velocities=np.zeros((n, 3)),
             normals=normals,
             tangent1=orthogonal_tangent(normals),
-            volumes=np.broadcast_to(np.asarray(volumes, dtype=np.float64), (n,)).copy(),
-            thickness=np.broadcast_to(np.asarray(thickness, dtype=np.float64), (n,)).copy(),
+            volumes=_per_particle("volumes", volumes, n, "m^3"),
+            thickness=_per_particle("thickness", thickness, n, "m"),
             surfactant_amount=np.zeros(n),
             flags=np.zeros(n, dtype=np.uint32) if flags is None else flags,
             rims=tuple(rims),
             spacing=spacing,
         )
+
+
+def _per_particle(name: str, value: object, n: int, unit: str) -> np.ndarray:
+    """A scalar or an (n,) array of ``value`` as a new (n,) float64 array, else ValueError
+    naming ``name`` and the allowed shape."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: cannot be read as numbers ({exc}); allowed: a number or "
+                         f"shape ({n},), {unit}") from None
+    if array.ndim == 0:
+        return np.full(n, float(array))
+    if array.shape != (n,):
+        raise ValueError(f"{name}: shape {array.shape}; allowed: a number or shape ({n},) "
+                         f"(one value per particle), {unit}")
+    return array.copy()
 
 
 def orthogonal_tangent(normals: np.ndarray) -> np.ndarray:

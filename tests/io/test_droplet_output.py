@@ -30,8 +30,8 @@ def dripping(monkeypatch):
     has k droplets, the j-th of volume (j + 1) 1e-12 m^3 (radius 62-99 um)."""
     real = Simulation.advance
 
-    def advance(self, duration):
-        taken = real(self, duration)
+    def advance(self, duration, between_steps=None):
+        taken = real(self, duration, between_steps)
         j = self.droplets.count
         state = self.snapshot()  # through the public state: droplets are read-only
         state.droplets = state.droplets.append([0.05 + 0.003 * j, 0.0, 0.0],

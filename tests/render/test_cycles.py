@@ -144,7 +144,7 @@ def test_render_cycles_run_folder(tmp_path):
 
 
 def test_no_blender_says_how_to_install(tmp_path, monkeypatch):
-    monkeypatch.setattr("lamella.render.blender.find_blender", lambda: None)
+    monkeypatch.setattr("lamella.render.blender.find_blender", lambda run_dir=None: None)
     meshes, _ = patches()
     with pytest.raises(RenderError, match="make blender-env"):
         render_meshes(meshes, THICKNESS_NM, face_on_camera(), (32, 32), 1, tmp_path / "x.png")

@@ -14,7 +14,7 @@ vtk        ``VtkFrameWriter``    ``frames/frame_NNNNN.vtp``, ``film.pvd``       
 droplets   ``DropletWriter``     ``frames/droplets_NNNNN.vtp``, ``droplets.pvd``    vtk
 ply        ``PlyWriter``         ``frames/surface_NNNNN.ply``                       vtk, mesh
 surface    ``SurfaceMeshWriter`` ``frames/surface_NNNNN.vtp``, ``surface.pvd``      vtk, mesh
-usd        ``UsdWriter``         ``film.usdc`` (the mesh with ``mesh``)             usd
+usd        ``UsdWriter``         ``film.usdc``, ``frames/film_NNNNN.usdc``          usd
 ========== ===================== ================================================== ===========
 
 Adding a format is one ``Writer`` subclass and one registration line,
@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lamella.io.ply import write_ply
+from lamella.io.runrecord import RunRecordError
 from lamella.io.vtk import write_droplets_vtp, write_mesh_vtp, write_pvd, write_vtp
 from lamella.mesh import film_mesh, mesh_support_radius
 
@@ -227,7 +228,18 @@ class PlyWriter(Writer):
 class UsdWriter(Writer):
     """``film.usdc``: the particles (widths = the spacing; every attribute but velocity and
     normal as a primvar), the mesh with ``thickness_nm`` when the frame has one, and the
-    droplets; saved after every frame. A resumed run continues the existing file."""
+    droplets, as one layer per frame ``frames/film_NNNNN.usdc`` that the small top-level
+    ``film.usdc`` refers to as USD value clips (``lamella.io.usd``), with the clip manifest
+    ``frames/film_manifest.usda``; memory stays flat and each frame is saved alone.
+
+    A resumed run continues the existing files: it keeps the layers of the frames it resumes
+    after (``RunInfo.frames``) that are intact, rebuilds the others (also a missing or damaged
+    ``film.usdc``, or a one-file ``film.usdc`` of an older run) from the frame files
+    ``frames/frame_NNNNN.vtp``, ``droplets_NNNNN.vtp`` and ``surface_NNNNN.vtp``, and refuses
+    (``RunRecordError``) when a frame is in neither.
+    """
+
+    NAME = "film.usdc"
 
     @classmethod
     def enabled(cls, output: Output) -> bool:
@@ -236,9 +248,61 @@ class UsdWriter(Writer):
     def open(self, out_dir: Path, resume: bool, run: RunInfo) -> None:
         from lamella.io.usd import UsdPointsWriter  # pxr only for runs that write USD
 
-        path = out_dir / "film.usdc"
-        self.usd = UsdPointsWriter(path, 1.0 / run.output.frame_time,
-                                   resume=resume and path.exists())
+        super().open(out_dir, resume, run)
+        path = out_dir / self.NAME
+        fps = 1.0 / run.output.frame_time
+        if not resume:
+            self.usd = UsdPointsWriter(path, fps, clip_dir=out_dir / "frames")
+            return
+        try:
+            self.usd = UsdPointsWriter(path, fps, resume=True, clip_dir=out_dir / "frames")
+        except ValueError as exc:
+            raise RunRecordError(f"cannot continue the USD file: {exc}") from None
+        wanted = [frame for frame, _ in run.frames]
+        self.usd.keep_frames(wanted)
+        missing = sorted(set(wanted) - set(self.usd.frames()))
+        for frame in missing:
+            if not (out_dir / frame_file("frame", frame)).is_file():
+                raise RunRecordError(
+                    f"{path}: frame {frame} is neither in its USD layers nor in "
+                    f"{out_dir / frame_file('frame', frame)}, so the USD file cannot be rebuilt; "
+                    "start the run again with --overwrite (or with output.usd = false)")
+        spacing = _checkpoint_spacing(out_dir) if missing else None
+        for frame in missing:
+            self._rebuild(frame, run.output.mesh, spacing)
+        self.usd.save()
+
+    def _rebuild(self, frame: int, mesh: bool, spacing: float | None) -> None:
+        """Frame ``frame``'s USD layer from its frame files (the values ``write_frame`` wrote:
+        the files hold them in full precision)."""
+        from lamella.io.vtk import read_vtp, read_vtp_polys
+
+        name = frame_file("frame", frame)
+        try:
+            positions, data, _ = read_vtp(self.out_dir / name)
+            for key in ("normal", "velocity", "area"):
+                if key not in data:
+                    raise ValueError(f"{self.out_dir / name}: no {key!r} point data")
+            width = spacing if spacing is not None else float(np.sqrt(np.median(data["area"])))
+            normals = data["normal"].reshape(-1, 3)
+            self.usd.add_frame(frame, positions, normals, data["velocity"].reshape(-1, 3),
+                               np.full(len(positions), width),
+                               {k: v for k, v in data.items() if k not in ("velocity", "normal")})
+            surface = self.out_dir / frame_file("surface", frame)
+            if mesh and surface.is_file():
+                points, mesh_data, _ = read_vtp(surface)
+                self.usd.add_mesh(frame, points, read_vtp_polys(surface),
+                                  {"thickness_nm": mesh_data["thickness_nm"]},
+                                  normals=mesh_data["normal"].reshape(-1, 3))
+            drops = self.out_dir / frame_file("droplets", frame)
+            if drops.is_file():
+                centres, d, _ = read_vtp(drops)
+                self.usd.add_droplets(frame, centres, d["velocity"].reshape(-1, 3), d["radius"],
+                                      {k: d[k] for k in ("volume", "surfactant_amount")})
+        except (OSError, ValueError, KeyError) as exc:
+            raise RunRecordError(f"cannot rebuild frame {frame} of {self.out_dir / self.NAME} "
+                                 f"from its frame files: {exc}") from None
+        self.usd.save()
 
     def write_frame(self, frame: int, view: FrameView) -> None:
         primvars = {k: v for k, v in view.attributes.items() if k not in ("velocity", "normal")}
@@ -255,6 +319,22 @@ class UsdWriter(Writer):
 
     def close(self) -> None:
         self.usd = None
+
+
+def _checkpoint_spacing(out_dir: Path) -> float | None:
+    """The particle spacing (m, the USD point widths) stored in the newest readable checkpoint
+    of the run folder, or None."""
+    import json
+
+    for path in sorted((out_dir / "checkpoints").glob("checkpoint_*.npz"), reverse=True):
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                spacing = json.loads(data["meta"].tobytes().decode()).get("spacing")
+        except Exception:  # damaged: try the next one
+            continue
+        if isinstance(spacing, float) and np.isfinite(spacing) and spacing > 0:
+            return spacing
+    return None
 
 
 WRITERS: dict[str, type[Writer]] = {

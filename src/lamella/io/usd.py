@@ -22,16 +22,39 @@ second ``UsdGeom.Points`` at ``/film/droplets`` with time samples of ``points``,
 its point count differs from the particles' and may be 0. A droplets prim created after
 particle frames were written is blocked at those earlier frames.
 
-The stage lives in memory; ``save`` rewrites the whole file atomically (a reader never sees a
-half-written file, and a crash leaves the last saved version).
+Two layouts:
+
+- one file (the default): the stage lives in memory and ``save`` rewrites the whole file
+  atomically (a reader never sees a half-written file, and a crash leaves the last saved
+  version). Memory and the cost of a save grow with every frame: for small files.
+- per-frame layers (``clip_dir``, what a run folder uses): each ``save`` writes the frames
+  authored since the last one to their own layers ``{clip_dir}/{stem}_NNNNN.usdc`` (each a
+  complete USD file of that frame alone), then the small top-level file at ``path``, which
+  holds the prims, the attribute declarations and USD value clips (``clips`` on ``/film``,
+  one clip per frame, active from its frame on) that reference those layers, and the clip
+  manifest ``{clip_dir}/{stem}_manifest.usda`` (the animated attributes, so that a reader need
+  not open every layer to find them). Memory stays flat over a run and a save costs one frame.
+  Readers (usdview, Houdini, Blender, ``Usd.Stage.Open``) see the same prims, attributes and
+  time samples as in one file; the differences: a value is held, not interpolated, between
+  frames, and a prim or primvar not authored at a frame is blocked at that frame (also the
+  mesh). Every file is written atomically, each layer before the top-level file that refers to
+  it, so a reader or a crash sees only complete frames. On resume the writer keeps the frames
+  whose layers are intact (``frames``; the caller rebuilds the others), also from a top-level
+  file that is missing or damaged, and converts a one-file ``path`` to layers.
+
+A write that fails (a full disk) raises ``OSError`` (``errno.ENOSPC`` for a full disk) naming
+the file, never pxr's ``Tf.ErrorException``.
 """
 
 from __future__ import annotations
 
+import errno
 import math
 import numbers
 import os
-from collections.abc import Mapping
+import re
+import shutil
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +63,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom, Vt
 from lamella.io.atomic import atomic_path
 
 __all__ = ["DROPLETS_PATH", "PARTICLES_PATH", "SURFACE_PATH", "UsdPointsWriter",
-           "add_usd_mesh", "read_usd_frames"]
+           "add_usd_mesh", "clip_layer_name", "read_usd_frames"]
 
 PARTICLES_PATH = "/film/particles"
 """The prim path of the particles in every file lamella writes."""
@@ -185,29 +208,169 @@ def _triangles(value: object, count: int) -> np.ndarray:
     return np.ascontiguousarray(array, dtype=np.int32)
 
 
+_MANIFEST_SUFFIX = "_manifest.usda"
+_CLIP_FRAME = re.compile(r"_(\d{5,})\.usdc$")
+_FULL_DISK = 64 * 1024  # bytes free below which a failed write counts as a full disk
+
+
+def clip_layer_name(stem: str, frame: int) -> str:
+    """The file name of frame ``frame``'s layer of the top-level file ``{stem}.usdc``:
+    ``{stem}_NNNNN.usdc``."""
+    return f"{stem}_{frame:05d}.usdc"
+
+
+def _write_error(path: Path, detail: str) -> OSError:
+    """The OSError of a USD write to ``path`` that failed with pxr's ``detail``: ENOSPC when
+    the disk is full, else EIO; one line."""
+    lines = [part.strip() for part in detail.replace("\t", "\n").split("\n") if part.strip()]
+    reasons = [line.rsplit(" : ", 1)[-1].strip("'") for line in lines]
+    full = any("No space left" in r or "ENOSPC" in r for r in reasons)
+    if not full:
+        try:
+            full = shutil.disk_usage(path.parent).free < _FULL_DISK
+        except OSError:
+            pass
+    if full:
+        return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+    reason = reasons[0] if reasons else "USD reported no reason"
+    return OSError(errno.EIO, f"USD could not write the file ({reason})", str(path))
+
+
+def _export(layer: Sdf.Layer, path: Path) -> None:
+    """Write ``layer`` to ``path`` atomically; OSError (never Tf.ErrorException) on failure."""
+    with atomic_path(path, suffix=path.suffix) as temporary:
+        try:
+            written = layer.Export(str(temporary))
+        except Tf.ErrorException as exc:
+            raise _write_error(path, str(exc)) from None
+        if not written:
+            raise _write_error(path, "")
+
+
+def _sampled_properties(layer: Sdf.Layer) -> list[Sdf.Path]:
+    """The property paths of ``layer`` that hold time samples."""
+    found: list[Sdf.Path] = []
+
+    def visit(path: Sdf.Path) -> None:
+        if path.IsPropertyPath() and layer.GetNumTimeSamplesForPath(path):
+            found.append(path)
+
+    layer.Traverse(Sdf.Path.absoluteRootPath, visit)
+    return found
+
+
+def _clear_samples(layer: Sdf.Layer, paths: Iterable[Sdf.Path]) -> None:
+    for path in paths:
+        spec = layer.GetAttributeAtPath(path)
+        if spec:
+            spec.ClearInfo("timeSamples")
+
+
+def _copy_missing(target: Sdf.Layer, source: Sdf.Layer, under: Sdf.Path | None = None) -> None:
+    """Copy the prims and attributes of ``source`` (under the prim ``under``, or all) that
+    ``target`` lacks into ``target``, with their time samples."""
+    paths: list[Sdf.Path] = []
+    source.Traverse(under or Sdf.Path.absoluteRootPath,
+                    lambda path: paths.append(path) if path.IsPrimPath()
+                    or path.IsPropertyPath() else None)
+    for path in sorted(paths, key=lambda p: p.pathElementCount):
+        if target.GetObjectAtPath(path) or not target.GetObjectAtPath(path.GetParentPath()):
+            continue
+        Sdf.CopySpec(source, path, target, path)
+
+
+def _merge_declarations(target: Sdf.Layer, source: Sdf.Layer) -> None:
+    """Copy the prims and attributes of ``source`` that ``target`` lacks (without their time
+    samples) into ``target``, which holds no time samples."""
+    _copy_missing(target, source)
+    _clear_samples(target, _sampled_properties(target))
+
+
+def _keep_other_prims(clip: Sdf.Layer, saved: Sdf.Layer, time: float) -> None:
+    """Add to frame layer ``clip`` the prims of the frame's ``saved`` layer that ``clip`` does
+    not author at ``time`` (a mesh added to a frame keeps the frame's particles)."""
+    for prim in (PARTICLES_PATH, SURFACE_PATH, DROPLETS_PATH):
+        prim_path = Sdf.Path(prim)
+        points = prim_path.AppendProperty("points")
+        if (time in clip.ListTimeSamplesForPath(points)
+                or time not in saved.ListTimeSamplesForPath(points)):
+            continue
+        _copy_missing(clip, saved, prim_path)
+        for path in _sampled_properties(saved):
+            if (path.GetPrimPath() == prim_path and time in saved.ListTimeSamplesForPath(path)
+                    and time not in clip.ListTimeSamplesForPath(path)):
+                clip.SetTimeSample(path, time, saved.QueryTimeSample(path, time))
+
+
+def _clip_frames(path: Path, layer: Sdf.Layer) -> dict[int, str] | None:
+    """frame -> asset path of the per-frame layers the top-level ``layer`` refers to (its
+    ``clips`` on ``/film``), or None when it has none (a one-file layout)."""
+    prim = layer.GetPrimAtPath("/film")
+    clips = prim.GetInfo("clips") if prim else None
+    clip = clips.get("default") if isinstance(clips, dict) else None
+    if not clip or "assetPaths" not in clip:
+        return None
+    assets = [a.path for a in clip["assetPaths"]]
+    frames: dict[int, str] = {}
+    for time, index in clip.get("active", []):
+        if not (float(time).is_integer() and float(index).is_integer()
+                and 0 <= int(index) < len(assets)):
+            raise ValueError(f"{path}: clip entry ({time}, {index}) is not a frame of its "
+                             f"{len(assets)} layers")
+        frames[int(time)] = assets[int(index)]
+    return frames
+
+
+def _read_clip(path: Path, frame: int) -> tuple[Sdf.Layer, bool] | None:
+    """The per-frame layer at ``path`` and whether it holds a mesh, or None when it is missing,
+    unreadable or does not hold frame ``frame``'s particles."""
+    if not path.is_file():
+        return None
+    try:
+        layer = _open_layer(path)
+    except ValueError:
+        return None
+    if float(frame) not in layer.ListTimeSamplesForPath(Sdf.Path(PARTICLES_PATH + ".points")):
+        return None
+    mesh_path = Sdf.Path(SURFACE_PATH + ".points")
+    mesh = (float(frame) in layer.ListTimeSamplesForPath(mesh_path)
+            and not isinstance(layer.QueryTimeSample(mesh_path, float(frame)), Sdf.ValueBlock))
+    return layer, mesh
+
+
 class UsdPointsWriter:
-    """Collects particle frames in a USD stage and saves them to one ``.usdc`` file.
+    """Collects particle frames in a USD stage and saves them to one ``.usdc`` file, or with
+    ``clip_dir`` to one layer per frame and a small top-level file (the module docstring).
 
     Args:
         path: the file (``.usdc``; ``.usd`` and ``.usda`` work too).
         frames_per_second: output frames per second (1/s), stored as the stage's
             ``timeCodesPerSecond`` and ``framesPerSecond``; frame k plays at k / fps s.
         resume: open the existing file at ``path`` and keep its time samples (for a resumed
-            run); its frame rate must equal ``frames_per_second``.
+            run); its frame rate must equal ``frames_per_second``. A top-level file with
+            per-frame layers is continued in that layout (``clip_dir`` read from it if not
+            given).
+        clip_dir: the folder of the per-frame layers (None: one file). With ``resume`` the
+            writer keeps the frames whose layers are intact, also when ``path`` is missing or
+            damaged (then ``frames`` may be fewer than were written, or none), and converts a
+            one-file ``path`` to per-frame layers.
 
     Raises:
-        ValueError: bad frame rate or extension; with ``resume``, the file is missing,
-            unreadable, has no particles prim or another frame rate.
+        ValueError: bad frame rate or extension; with ``resume``, the file is missing (one
+            file only), unreadable (one file only), has no particles prim or another frame
+            rate.
 
     Attributes:
         mesh: the ``UsdGeom.Mesh`` at ``SURFACE_PATH`` once ``add_mesh`` made it (or the file
             resumed had one), else None.
         droplets: the ``UsdGeom.Points`` at ``DROPLETS_PATH`` once ``add_droplets`` made it (or
             the file resumed had one), else None.
+        clip_dir: the per-frame layers' folder, or None for one file.
     """
 
     def __init__(
-        self, path: str | os.PathLike[str], frames_per_second: float, resume: bool = False
+        self, path: str | os.PathLike[str], frames_per_second: float, resume: bool = False,
+        *, clip_dir: str | os.PathLike[str] | None = None,
     ) -> None:
         self.path = Path(path)
         _check_suffix(self.path)
@@ -215,19 +378,15 @@ class UsdPointsWriter:
         if not math.isfinite(fps) or fps <= 0.0:
             raise ValueError(f"frames_per_second: must be finite and > 0, got {frames_per_second}")
         self.frames_per_second = fps
+        self.clip_dir = None if clip_dir is None else Path(clip_dir)
+        self._clips: dict[int, str] = {}  # frame -> asset path of its layer (saved frames)
+        self._mesh_saved: set[int] = set()
+        self._animated: dict[str, str] = {}  # property path -> type name (the manifest)
+        self._manifest_written: dict[str, str] | None = None
+        source = None
         if resume:
-            source = _open_layer(self.path)
-            layer = Sdf.Layer.CreateAnonymous(".usda")
-            layer.TransferContent(source)  # detach from the file, which save() replaces
-            self.stage = Usd.Stage.Open(layer)
-            self.points = _particles(self.path, self.stage)
-            stored = self.stage.GetTimeCodesPerSecond()
-            if not math.isclose(stored, fps, rel_tol=1e-12):
-                raise ValueError(
-                    f"{self.path}: cannot resume at {fps} frames/s, the file has "
-                    f"timeCodesPerSecond = {stored}"
-                )
-        else:
+            source = self._resume_source()
+        if source is None:
             self.stage = Usd.Stage.CreateInMemory()
             UsdGeom.SetStageUpAxis(self.stage, UsdGeom.Tokens.z)
             UsdGeom.SetStageMetersPerUnit(self.stage, 1.0)
@@ -238,6 +397,15 @@ class UsdPointsWriter:
             self.points = UsdGeom.Points.Define(self.stage, PARTICLES_PATH)
             self.points.SetWidthsInterpolation(UsdGeom.Tokens.vertex)
             self.points.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+        else:
+            self.stage = Usd.Stage.Open(source)
+            self.points = _particles(self.path, self.stage)
+            stored = self.stage.GetTimeCodesPerSecond()
+            if not math.isclose(stored, fps, rel_tol=1e-12):
+                raise ValueError(
+                    f"{self.path}: cannot resume at {fps} frames/s, the file has "
+                    f"timeCodesPerSecond = {stored}"
+                )
         self._primvars = UsdGeom.PrimvarsAPI(self.points)
         surface = self.stage.GetPrimAtPath(SURFACE_PATH)
         self.mesh: UsdGeom.Mesh | None = (
@@ -247,6 +415,94 @@ class UsdPointsWriter:
         self.droplets: UsdGeom.Points | None = (
             UsdGeom.Points(drops) if drops and drops.IsA(UsdGeom.Points) else None
         )
+
+    # -- resume -----------------------------------------------------------------------------
+
+    def _resume_source(self) -> Sdf.Layer | None:
+        """The in-memory layer to continue from (the declarations and, for one file, the time
+        samples), or None to start empty (per-frame layers, nothing intact)."""
+        if self.clip_dir is None:
+            source = _open_layer(self.path)  # ValueError: missing or unreadable
+            clips = _clip_frames(self.path, source)
+            if clips is None:
+                layer = Sdf.Layer.CreateAnonymous(".usda")
+                layer.TransferContent(source)  # detach from the file, which save() replaces
+                return layer
+            first = next(iter(clips.values()), f"frames/{clip_layer_name(self.path.stem, 0)}")
+            self.clip_dir = (self.path.parent / first).parent
+        try:
+            top = _open_layer(self.path) if self.path.is_file() else None
+        except ValueError:
+            top = None  # damaged: rebuilt from the per-frame layers
+        if top is not None and not top.GetPrimAtPath(PARTICLES_PATH):
+            top = None
+        try:
+            clips = _clip_frames(self.path, top) if top is not None else None
+        except ValueError:
+            top = clips = None  # a clip list that is not lamella's: rebuilt as if missing
+        if top is not None and clips is None:
+            return self._convert(top)
+        layer = Sdf.Layer.CreateAnonymous(".usda")
+        if top is not None:
+            layer.TransferContent(top)
+            layer.GetPrimAtPath("/film").ClearInfo("clips")
+            _clear_samples(layer, _sampled_properties(layer))
+        else:
+            clips = {}
+            for file in sorted(self.clip_dir.glob(f"{self.path.stem}_*.usdc")):
+                match = _CLIP_FRAME.search(file.name)
+                if match and file.name == clip_layer_name(self.path.stem, int(match[1])):
+                    clips[int(match[1])] = os.path.relpath(file, self.path.parent)
+        for frame, asset in sorted(clips.items()):
+            found = _read_clip(self.path.parent / asset, frame)
+            if found is None:
+                continue  # missing or damaged: the caller rebuilds it
+            clip, mesh = found
+            if top is None:
+                if layer.GetPrimAtPath(PARTICLES_PATH) is None:
+                    layer.TransferContent(clip)
+                    _clear_samples(layer, _sampled_properties(layer))
+                else:
+                    _merge_declarations(layer, clip)
+            self._note_clip(frame, Path(asset).as_posix(), clip, mesh)
+        if layer.GetPrimAtPath(PARTICLES_PATH) is None:
+            return None
+        return layer
+
+    def _note_clip(self, frame: int, asset: str, clip: Sdf.Layer, mesh: bool) -> None:
+        """Register frame ``frame``'s layer ``clip`` (at ``asset``) as saved."""
+        self._clips[frame] = asset
+        if mesh:
+            self._mesh_saved.add(frame)
+        else:
+            self._mesh_saved.discard(frame)
+        for path in _sampled_properties(clip):
+            self._animated[str(path)] = str(clip.GetAttributeAtPath(path).typeName)
+
+    def _convert(self, old: Sdf.Layer) -> Sdf.Layer:
+        """A one-file ``old`` (the layout before per-frame layers) written out as per-frame
+        layers; returns the declarations."""
+        layer = Sdf.Layer.CreateAnonymous(".usda")
+        layer.TransferContent(old)
+        sampled = _sampled_properties(layer)
+        _clear_samples(layer, sampled)
+        times = {path: set(old.ListTimeSamplesForPath(path)) for path in sampled}
+        self.clip_dir.mkdir(parents=True, exist_ok=True)
+        for time in old.ListTimeSamplesForPath(Sdf.Path(PARTICLES_PATH + ".points")):
+            clip = Sdf.Layer.CreateAnonymous(".usdc")
+            clip.TransferContent(layer)
+            for path in sampled:
+                if time in times[path]:
+                    clip.SetTimeSample(path, time, old.QueryTimeSample(path, time))
+            self._write_clip(int(time), clip)
+        return layer
+
+    def keep_frames(self, frames: Iterable[int]) -> None:
+        """Forget the saved frames not in ``frames`` (per-frame layers: the next ``save``
+        rewrites the top-level file without them; their layers stay until overwritten)."""
+        keep = set(frames)
+        self._clips = {f: a for f, a in self._clips.items() if f in keep}
+        self._mesh_saved &= keep
 
     def add_frame(
         self,
@@ -429,10 +685,11 @@ class UsdPointsWriter:
 
     def mesh_frames(self) -> list[int]:
         """The frame numbers at which a mesh is authored (not blocked), sorted."""
-        if self.mesh is None:
-            return []
-        attribute = self.mesh.GetPointsAttr()
-        return [int(t) for t in attribute.GetTimeSamples() if attribute.Get(t) is not None]
+        pending: set[int] = set()
+        if self.mesh is not None:
+            attribute = self.mesh.GetPointsAttr()
+            pending = {int(t) for t in attribute.GetTimeSamples() if attribute.Get(t) is not None}
+        return sorted(pending | self._mesh_saved)
 
     @staticmethod
     def _primvar_value(
@@ -467,17 +724,79 @@ class UsdPointsWriter:
 
     def frames(self) -> list[int]:
         """The frame numbers authored so far (including those kept on resume), sorted."""
-        return [int(t) for t in self.points.GetPointsAttr().GetTimeSamples()]
+        pending = {int(t) for t in self.points.GetPointsAttr().GetTimeSamples()}
+        return sorted(pending | set(self._clips))
 
     def save(self) -> None:
-        """Write the whole stage to ``path`` atomically.
+        """Write the stage to ``path`` atomically (one file), or the frames authored since the
+        last save to their layers and then the top-level file (per-frame layers).
 
         Raises:
-            OSError: the file cannot be written.
+            OSError: a file cannot be written (``errno.ENOSPC``: the disk is full); the files
+                written before stay complete.
         """
-        with atomic_path(self.path, suffix=self.path.suffix) as temporary:
-            if not self.stage.GetRootLayer().Export(str(temporary)):
-                raise OSError(f"{self.path}: USD could not export the stage to {temporary}")
+        if self.clip_dir is None:
+            _export(self.stage.GetRootLayer(), self.path)
+            return
+        layer = self.stage.GetRootLayer()
+        sampled = _sampled_properties(layer)
+        times = sorted({t for path in sampled for t in layer.ListTimeSamplesForPath(path)})
+        if times:
+            self.clip_dir.mkdir(parents=True, exist_ok=True)
+        for time in times:
+            clip = Sdf.Layer.CreateAnonymous(".usdc")
+            clip.TransferContent(layer)
+            if len(times) > 1:
+                for path in sampled:
+                    for other in clip.ListTimeSamplesForPath(path):
+                        if other != time:
+                            clip.EraseTimeSample(path, other)
+            if int(time) in self._clips:  # a frame saved before: keep what is not replaced
+                try:
+                    _keep_other_prims(clip, _open_layer(self.path.parent
+                                                        / self._clips[int(time)]), time)
+                except ValueError:
+                    pass  # its layer is gone or damaged: the frame is what is given now
+            self._write_clip(int(time), clip)
+        _clear_samples(layer, sampled)
+        self._write_top()
+
+    def _write_clip(self, frame: int, clip: Sdf.Layer) -> None:
+        file = self.clip_dir / clip_layer_name(self.path.stem, frame)
+        _export(clip, file)
+        mesh = Sdf.Path(SURFACE_PATH + ".points")
+        has_mesh = (float(frame) in clip.ListTimeSamplesForPath(mesh)
+                    and not isinstance(clip.QueryTimeSample(mesh, float(frame)), Sdf.ValueBlock))
+        self._note_clip(frame, Path(os.path.relpath(file, self.path.parent)).as_posix(), clip,
+                        has_mesh)
+
+    def _write_top(self) -> None:
+        """The manifest (when the animated attributes changed) and the top-level file."""
+        manifest = self.clip_dir / f"{self.path.stem}{_MANIFEST_SUFFIX}"
+        if self._animated != self._manifest_written or not manifest.is_file():
+            layer = Sdf.Layer.CreateAnonymous(".usda")
+            for name, type_name in sorted(self._animated.items()):
+                path = Sdf.Path(name)
+                prim = Sdf.CreatePrimInLayer(layer, path.GetPrimPath())
+                Sdf.AttributeSpec(prim, path.name, Sdf.ValueTypeNames.Find(type_name))
+            self.clip_dir.mkdir(parents=True, exist_ok=True)
+            _export(layer, manifest)
+            self._manifest_written = dict(self._animated)
+        top = Sdf.Layer.CreateAnonymous(".usdc")
+        top.TransferContent(self.stage.GetRootLayer())
+        frames = sorted(self._clips)
+        if frames:
+            top.startTimeCode, top.endTimeCode = float(frames[0]), float(frames[-1])
+            assets = [self._clips[f] for f in frames]
+            top.GetPrimAtPath("/film").SetInfo("clips", {"default": {
+                "assetPaths": Sdf.AssetPathArray([Sdf.AssetPath(a) for a in assets]),
+                "primPath": "/film",
+                "active": Vt.Vec2dArray([(float(f), float(k)) for k, f in enumerate(frames)]),
+                "times": Vt.Vec2dArray([(float(f), float(f)) for f in frames]),
+                "manifestAssetPath": Sdf.AssetPath(
+                    Path(os.path.relpath(manifest, self.path.parent)).as_posix()),
+            }})
+        _export(top, self.path)
 
 
 def add_usd_mesh(
@@ -534,7 +853,8 @@ def add_usd_mesh(
 
 
 def read_usd_frames(path: str | os.PathLike[str]) -> dict[int, dict[str, np.ndarray]]:
-    """Every frame of a file written by ``UsdPointsWriter``.
+    """Every frame of a file written by ``UsdPointsWriter`` (one file, or a top-level file and
+    its per-frame layers, read one layer at a time).
 
     Returns:
         frame number -> arrays by name: ``points`` (N, 3), ``normals`` (N, 3), ``velocities``
@@ -542,11 +862,25 @@ def read_usd_frames(path: str | os.PathLike[str]) -> dict[int, dict[str, np.ndar
         (float32 or int32, (N,) or (N, k)).
 
     Raises:
-        ValueError: the file is missing, unreadable or has no particles prim, or a time code is
-            not a whole frame number.
+        ValueError: the file (or a per-frame layer it refers to) is missing, unreadable or has
+            no particles prim, or a time code is not a whole frame number.
     """
     file = Path(path)
-    stage = Usd.Stage.Open(_open_layer(file))
+    layer = _open_layer(file)
+    clips = _clip_frames(file, layer)
+    if clips is None:
+        return _read_frames(file, layer, None)
+    frames: dict[int, dict[str, np.ndarray]] = {}
+    for frame, asset in sorted(clips.items()):
+        clip_file = file.parent / asset
+        frames.update(_read_frames(clip_file, _open_layer(clip_file), frame))
+    return frames
+
+
+def _read_frames(file: Path, layer: Sdf.Layer,
+                 only: int | None) -> dict[int, dict[str, np.ndarray]]:
+    """The frames of the particles in ``layer`` (all, or frame ``only``)."""
+    stage = Usd.Stage.Open(layer)
     points = _particles(file, stage)
     attributes = {
         "points": points.GetPointsAttr(),
@@ -556,7 +890,12 @@ def read_usd_frames(path: str | os.PathLike[str]) -> dict[int, dict[str, np.ndar
     }
     primvars = UsdGeom.PrimvarsAPI(points).GetPrimvars()
     frames: dict[int, dict[str, np.ndarray]] = {}
-    for time in attributes["points"].GetTimeSamples():
+    times = attributes["points"].GetTimeSamples()
+    if only is not None:
+        times = [t for t in times if t == only]
+        if not times:
+            raise ValueError(f"{file}: holds no particles at frame {only}")
+    for time in times:
         if not float(time).is_integer():
             raise ValueError(f"{file}: time code {time} is not a whole frame number")
         arrays: dict[str, np.ndarray] = {}

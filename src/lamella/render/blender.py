@@ -30,8 +30,15 @@ from pathlib import Path
 
 import numpy as np
 
-from lamella.io.vtk import read_vtp
-from lamella.render.frames import RenderError, frame_droplets, run_camera, run_frames
+from lamella.render.frames import (
+    RenderError,
+    check_camera,
+    frame_array,
+    frame_droplets,
+    read_frame,
+    run_camera,
+    run_frames,
+)
 from lamella.render.interference import DEFAULT_EXPOSURE
 from lamella.render.preview import Camera
 
@@ -50,23 +57,54 @@ def _venv_python(root: Path) -> Path:
     return root / ".venv-blender" / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
 
 
-def find_blender() -> list[str] | None:
+def _package_root() -> Path:
+    """The folder that holds lamella's ``src`` (the repository of an editable install): where
+    ``make blender-env`` puts ``.venv-blender``."""
+    return Path(__file__).resolve().parents[3]
+
+
+def _on_path(forbidden: Sequence[Path]) -> str | None:
+    """``blender`` on PATH, searching only absolute PATH entries that are neither the current
+    folder nor inside a ``forbidden`` folder (an empty or relative entry would mean the
+    current folder)."""
+    here = Path.cwd().resolve()
+    folders = []
+    for entry in os.environ.get("PATH", "").split(os.pathsep):
+        if not entry or not os.path.isabs(entry):
+            continue
+        folder = Path(entry).resolve()
+        if folder == here or any(folder.is_relative_to(f) for f in forbidden):
+            continue
+        folders.append(str(folder))
+    found = shutil.which("blender", path=os.pathsep.join(folders)) if folders else None
+    if found is None:
+        return None
+    resolved = Path(found).resolve()  # a link on PATH into a forbidden folder is refused too
+    if resolved.parent == here or any(resolved.is_relative_to(f) for f in forbidden):
+        return None
+    return found
+
+
+def find_blender(run_dir: str | os.PathLike[str] | None = None) -> list[str] | None:
     """The command prefix that runs a Python script with bpy, or None if there is none.
 
-    In order: ``$LAMELLA_BLENDER_PYTHON`` (a python that can import bpy), ``.venv-blender``'s
-    python in the repository or in the current working folder, then a ``blender`` binary on
-    PATH (``blender -b --python-exit-code 1 --python``). The script path and ``-- JOB.json``
-    are appended by the caller. Nothing is started: a python is only checked to exist.
+    In order: ``$LAMELLA_BLENDER_PYTHON`` (a python that can import bpy), the python of
+    ``.venv-blender`` beside the installed package (``make blender-env``), then a ``blender``
+    binary on PATH (``blender -b --python-exit-code 1 --python``). Never a program found in the
+    current working folder or in ``run_dir``: no ``.venv-blender`` is looked for there, and
+    empty, relative or current-folder PATH entries are skipped (a downloaded folder cannot
+    make lamella run what it ships). The script path and ``-- JOB.json`` are appended by the
+    caller. Nothing is started: a python is only checked to exist.
     """
     given = os.environ.get(ENV_VAR)
     if given and os.access(given, os.X_OK) and Path(given).is_file():
-        return [given]
-    repo = Path(__file__).resolve().parents[3]
-    for root in (repo, Path.cwd()):
-        python = _venv_python(root)
-        if python.is_file() and os.access(python, os.X_OK):
-            return [str(python)]
-    blender = shutil.which("blender")
+        return [str(Path(given).absolute())]
+    forbidden = [] if run_dir is None else [Path(run_dir).resolve()]
+    python = _venv_python(_package_root())
+    if (python.is_file() and os.access(python, os.X_OK)
+            and not any(python.resolve().is_relative_to(f) for f in forbidden)):
+        return [str(python)]
+    blender = _on_path(forbidden)
     if blender:
         return [blender, "-b", "--python-exit-code", "1", "--python"]
     return None
@@ -117,9 +155,9 @@ def _write_mesh(path: Path, points, triangles, thickness_nm, normals=None) -> fl
 
 def _run_job(work: Path, frames: list[dict], size: tuple[int, int], samples: int,
              blend: Path | None, environment: str, backdrop: float, exposure: float,
-             denoise: bool, timeout: float | None) -> None:
+             denoise: bool, timeout: float | None, run_dir: Path | None = None) -> None:
     """Write the job JSON in ``work`` and run Blender on it; RenderError on failure."""
-    prefix = find_blender()
+    prefix = find_blender(run_dir)
     if prefix is None:
         hint = ""
         if os.environ.get(ENV_VAR):
@@ -194,6 +232,7 @@ def render_meshes(meshes: Sequence[tuple[np.ndarray, np.ndarray]],
     Raises:
         RenderError: no Blender, bad input, or Blender failed (with the tail of its stderr).
     """
+    check_camera(camera, "camera")
     out = Path(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)
     blend_path = None if blend is None else Path(blend)
@@ -274,31 +313,29 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
                           f"{len(entries) - 1}")
     out = folder / "render_cycles" if out_dir is None else Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    if find_blender() is None:  # fail before the meshing work
+    if find_blender(folder) is None:  # fail before the meshing work
         raise RenderError(f"no Blender found: {INSTALL_HINT}")
     work = Path(tempfile.mkdtemp(prefix=".cycles-", dir=out))
     try:
         jobs, pairs, view, orbit = [], [], None, False
         for n, k in enumerate(chosen):
-            positions, point_data, _ = read_vtp(entries[k][1])
-            for name in ("normal", "area"):
-                if name not in point_data:
-                    raise RenderError(f"{entries[k][1]}: the frame has no {name!r} attribute")
+            positions, point_data, _ = read_frame(entries[k][1])
+            normals = frame_array(entries[k][1], point_data, "normal", 3)
+            areas = frame_array(entries[k][1], point_data, "area")
             if "thickness_nm" in point_data:
-                thickness = np.asarray(point_data["thickness_nm"], dtype=float)
+                thickness = frame_array(entries[k][1], point_data, "thickness_nm")
             elif "thickness" in point_data:
-                thickness = 1e9 * np.asarray(point_data["thickness"], dtype=float)
+                thickness = 1e9 * frame_array(entries[k][1], point_data, "thickness")
             else:
                 raise RenderError(f"{entries[k][1]}: the frame has no thickness attribute")
-            normals = np.asarray(point_data["normal"], dtype=float).reshape(-1, 3)
-            radius = mesh_support_radius(point_data["area"])
+            radius = mesh_support_radius(areas)
             try:
                 triangles = np.asarray(film_mesh(positions, normals, radius))
             except ValueError as exc:
                 raise RenderError(f"frame {k}: cannot mesh the film: {exc}") from None
             if view is None:
                 if isinstance(camera, Camera):
-                    view = camera
+                    view = check_camera(camera, "camera")
                 else:
                     view, orbit = run_camera(folder, positions, camera)
             shot = view.orbit(2 * math.pi * n / len(chosen)) if orbit else view
@@ -311,14 +348,14 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
             distance = float(np.linalg.norm(np.subtract(shot.position, centre))) + size_m
             png = work / f"frame_{k:05d}.png"
             job = {"mesh": str(mesh), "output": str(png), "camera": _camera_entry(shot, distance)}
-            droplets = frame_droplets(entries[k][1])
+            droplets = frame_droplets(entries[k][1], folder)
             if droplets is not None and len(droplets[0]):
                 job["droplets"] = str(work / f"droplets_{k:05d}.npz")
                 np.savez(job["droplets"], centres=droplets[0], radii=droplets[1])
             jobs.append(job)
             pairs.append((png, out / png.name))
         _run_job(work, jobs, size, samples, work / "scene.blend", environment, backdrop,
-                 exposure, denoise, timeout)
+                 exposure, denoise, timeout, folder)
         pairs.append((work / "scene.blend", out / "scene.blend"))
         _publish(work, pairs)
     finally:

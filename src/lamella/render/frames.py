@@ -1,10 +1,14 @@
 """``lamella render RUN_DIR``: preview images (and a video) of a run folder's frames, with the
 droplets of each frame (``frames/droplets_NNNNN.vtp`` beside ``frame_NNNNN.vtp``) where the run
-has them (older runs have none)."""
+has them (older runs have none).
+
+The renderers read only files inside the run folder: a ``film.pvd`` entry (or a link) that
+leads outside it is refused. A frame file that cannot be read (truncated, damaged), a frame
+whose positions are not finite, and a camera that is not finite (``--camera``, or the scene's
+``[render]`` camera in ``run.json``) are ``RenderError``: one line, no traceback."""
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from dataclasses import dataclass
@@ -16,7 +20,8 @@ from lamella.io.atomic import atomic_path
 from lamella.io.vtk import read_droplets_vtp, read_pvd, read_vtp
 from lamella.render.preview import AMBIENT, Camera, colorize, render_splats, view_angles
 
-__all__ = ["RenderError", "frame_droplets", "interference_colors", "render_run"]
+__all__ = ["RenderError", "check_camera", "frame_array", "frame_droplets", "inside_run",
+           "interference_colors", "read_frame", "render_run", "run_frames", "scene_render"]
 
 LUT_ANGLES = 24  # view-angle samples of the interference colour table, 0 to 89 degrees
 LUT_STEP = 2e-9  # thickness step of the table, m
@@ -61,31 +66,134 @@ def interference_colors(thickness: np.ndarray, angles: np.ndarray) -> np.ndarray
             + (1 - fx) * fy * lut.rgb[i, j + 1] + fx * fy * lut.rgb[i + 1, j + 1])
 
 
+def inside_run(run_dir: Path, path: Path, what: str) -> Path:
+    """``path`` resolved (links followed), if it lies inside the run folder ``run_dir``; else
+    RenderError naming ``what`` (a renderer reads nothing outside the run folder)."""
+    root = Path(run_dir).resolve()
+    resolved = Path(path).resolve()
+    if not resolved.is_relative_to(root):
+        raise RenderError(f"{what}: {path} is outside the run folder {run_dir}; a run folder's "
+                          "files must lie inside it")
+    return resolved
+
+
 def run_frames(run_dir: Path) -> list[tuple[float, Path]]:
+    """The run folder's frames: (time in s, or NaN without ``film.pvd``; the frame file) from
+    ``film.pvd``, else ``frames/frame_*.vtp``. RenderError for a missing folder, no frames, an
+    unreadable ``film.pvd`` or an entry outside the run folder."""
+    run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise RenderError(f"{run_dir}: no such run folder")
     pvd = run_dir / "film.pvd"
     if pvd.exists():
-        entries = [(t, run_dir / f) for t, f in read_pvd(pvd)]
+        try:
+            listed = read_pvd(inside_run(run_dir, pvd, "film.pvd"))
+        except (OSError, ValueError) as exc:
+            raise RenderError(f"{pvd}: cannot read the frame list: {exc}") from None
+        entries = [(t, run_dir / f) for t, f in listed]
     else:
         entries = [(math.nan, p) for p in sorted((run_dir / "frames").glob("frame_*.vtp"))]
     if not entries:
         raise RenderError(f"{run_dir}: the run folder has no frames")
+    for k, (_, path) in enumerate(entries):
+        inside_run(run_dir, path, f"frame {k}")
     return entries
 
 
-def frame_droplets(frame_path: Path) -> tuple[np.ndarray, np.ndarray] | None:
+def read_frame(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray], dict]:
+    """``read_vtp`` of a frame file, with finite positions; RenderError (one line naming the
+    file) when it cannot be read (missing, truncated, damaged) or a position is not finite."""
+    try:
+        positions, point_data, field_data = read_vtp(path)
+    except (OSError, ValueError) as exc:
+        raise RenderError(f"{path}: cannot read the frame: {exc}") from None
+    if not np.all(np.isfinite(positions)):
+        row = int(np.flatnonzero(~np.isfinite(positions).all(axis=1))[0])
+        raise RenderError(f"{path}: position {row} is not finite ({positions[row]})")
+    for name, values in point_data.items():
+        if values.shape[:1] != (len(positions),):
+            raise RenderError(f"{path}: point data {name!r} has {values.shape[0]} rows for "
+                              f"{len(positions)} points")
+    return positions, point_data, field_data
+
+
+def frame_array(path: Path, point_data: dict[str, np.ndarray], name: str,
+                columns: int = 0) -> np.ndarray:
+    """Point data ``name`` of the frame at ``path`` as float64 (N,) or (N, ``columns``), finite;
+    RenderError if the frame lacks it or it is not so."""
+    if name not in point_data:
+        raise RenderError(f"{path}: the frame has no {name!r} attribute")
+    values = np.asarray(point_data[name], dtype=np.float64)
+    if columns:
+        values = values.reshape(len(values), -1)
+        if values.shape[1] != columns:
+            raise RenderError(f"{path}: {name!r} has {values.shape[1]} components, not "
+                              f"{columns}")
+    elif values.ndim != 1:
+        raise RenderError(f"{path}: {name!r} has {values.shape[1]} components, not 1")
+    if not np.all(np.isfinite(values)):
+        raise RenderError(f"{path}: {name!r} is not finite everywhere")
+    return values
+
+
+def check_camera(camera: Camera, where: str) -> Camera:
+    """``camera`` if its position, target and up are finite 3-vectors, the position is not the
+    target and the field of view is in (0, 180) degrees; else RenderError naming ``where``."""
+    try:
+        vectors = [np.asarray(v, dtype=np.float64)
+                   for v in (camera.position, camera.target, camera.up)]
+        fov = float(camera.fov_deg)
+    except (TypeError, ValueError):
+        raise RenderError(f"{where}: the camera is not made of numbers") from None
+    for name, vector in zip(("position", "target", "up"), vectors, strict=True):
+        if vector.shape != (3,) or not np.all(np.isfinite(vector)):
+            raise RenderError(f"{where}: camera {name} {tuple(vector.ravel())} is not three "
+                              "finite numbers (m)")
+    if np.array_equal(vectors[0], vectors[1]):
+        raise RenderError(f"{where}: the camera position is its target; allowed: distinct "
+                          "points")
+    if not np.any(vectors[2]):
+        raise RenderError(f"{where}: the camera's up direction is zero")
+    if not 0.0 < fov < 180.0:
+        raise RenderError(f"{where}: field of view {fov} degrees; allowed: 0 to 180")
+    return camera
+
+
+def scene_render(run_dir: Path) -> dict:
+    """The scene's ``[render]`` table from the run folder's ``run.json`` ({} without one);
+    RenderError when ``run.json`` is there but damaged."""
+    from lamella.io.runrecord import RunRecordError, read_run_record
+
+    path = Path(run_dir) / "run.json"
+    if not path.exists():
+        return {}
+    try:
+        record = read_run_record(inside_run(Path(run_dir), path, "run.json"))
+    except RunRecordError as exc:
+        raise RenderError(f"cannot read the scene's camera: {exc}; pass --camera") from None
+    render = record["scene"].get("render", {})
+    return render if isinstance(render, dict) else {}
+
+
+def frame_droplets(frame_path: Path, run_dir: Path | None = None
+                   ) -> tuple[np.ndarray, np.ndarray] | None:
     """The droplets of the frame at ``frame_path`` (``.../frame_NNNNN.vtp``): centres (M, 3) and
     radii (M,) in m from ``droplets_NNNNN.vtp`` beside it, or None if there is no such file (a
-    run written before droplets). RenderError if the file is not a droplets file."""
+    run written before droplets). RenderError if the file is not a droplets file, cannot be
+    read, or (given ``run_dir``) lies outside the run folder."""
     path = Path(frame_path)
     drops = path.with_name(path.name.replace("frame_", "droplets_", 1))
     if drops == path or not drops.is_file():
         return None
+    if run_dir is not None:
+        inside_run(run_dir, drops, "droplets file")
     try:
-        return read_droplets_vtp(drops)
-    except ValueError as exc:
-        raise RenderError(str(exc)) from None
+        centres, radii = read_droplets_vtp(drops)
+    except (OSError, ValueError) as exc:
+        raise RenderError(f"{drops}: cannot read the droplets: {exc}") from None
+    if not (np.all(np.isfinite(centres)) and np.all(np.isfinite(radii))):
+        raise RenderError(f"{drops}: droplet centres or radii are not finite")
+    return centres, radii
 
 
 def select_frames(entries: list, frames: str | None) -> list[int]:
@@ -108,7 +216,9 @@ def select_frames(entries: list, frames: str | None) -> list[int]:
 
 def run_camera(run_dir: Path, positions: np.ndarray, camera: str | None) -> tuple[Camera, bool]:
     """The camera and whether it orbits. ``camera``: None (the scene's, else fitted), "orbit",
-    or "x,y,z" (a position, m, looking at the points' centre)."""
+    or "x,y,z" (a position, m, looking at the points' centre). RenderError for a camera that is
+    not finite or a damaged ``run.json``."""
+    centre = 0.5 * (positions.min(axis=0) + positions.max(axis=0))
     if camera and camera != "orbit":
         try:
             position = tuple(float(v) for v in camera.split(","))
@@ -116,16 +226,18 @@ def run_camera(run_dir: Path, positions: np.ndarray, camera: str | None) -> tupl
                 raise ValueError
         except ValueError:
             raise RenderError(f"--camera {camera!r}: allowed: 'orbit' or x,y,z in m") from None
-        centre = 0.5 * (positions.min(axis=0) + positions.max(axis=0))
-        return Camera(position, tuple(centre)), False
-    try:
-        render = json.loads((run_dir / "run.json").read_text())["scene"]["render"]
-    except (OSError, KeyError, json.JSONDecodeError):
-        render = {}
+        return check_camera(Camera(position, tuple(centre)), f"--camera {camera!r}"), False
+    render = scene_render(run_dir)
     fitted = Camera.fit(positions)
     if render.get("camera_position"):
+        where = f"{run_dir / 'run.json'}: scene.render"
         target = render.get("camera_target") or fitted.target
-        fitted = Camera(tuple(render["camera_position"]), tuple(target))
+        try:
+            fitted = Camera(tuple(render["camera_position"]), tuple(target))
+        except TypeError:
+            raise RenderError(f"{where}: camera_position and camera_target must be lists of "
+                              "three numbers") from None
+        check_camera(fitted, where)
     return fitted, camera == "orbit" or render.get("camera_motion") == "orbit"
 
 
@@ -168,7 +280,7 @@ def render_run(run_dir: str | Path, frames: str | None = None, *, camera: str | 
         raise RenderError(f"--size {width}x{height}: allowed: 16x16 to 8000x8000 pixels")
     if video is not None and Path(video).suffix.lower() not in (".mp4", ".gif"):
         raise RenderError(f"--video {video}: allowed: a .mp4 or .gif file")
-    data = [read_vtp(entries[k][1]) for k in chosen]
+    data = [read_frame(entries[k][1]) for k in chosen]
     if color_by is not None:
         missing = [d for d in data if color_by not in d[1]]
         if missing:
@@ -184,19 +296,17 @@ def render_run(run_dir: str | Path, frames: str | None = None, *, camera: str | 
     images, paths = [], []
     for n, (k, (positions, point_data, _)) in enumerate(zip(chosen, data, strict=True)):
         view = cam.orbit(2 * math.pi * n / len(chosen)) if orbit else cam
-        normals = point_data["normal"]
-        areas = point_data.get("area")
-        if areas is None:
-            raise RenderError(f"{entries[k][1]}: the frame has no 'area' attribute")
+        normals = frame_array(entries[k][1], point_data, "normal", 3)
+        areas = frame_array(entries[k][1], point_data, "area")
         if color_by is None:
-            rgb = interference_colors(point_data["thickness"],
+            rgb = interference_colors(frame_array(entries[k][1], point_data, "thickness"),
                                       view_angles(positions, normals, view)) + AMBIENT
         else:
             column = point_data[color_by].reshape(len(positions), -1)
             shown = np.linalg.norm(column, axis=1) if column.shape[1] > 1 else column[:, 0]
             rgb, _, _ = colorize(shown, lo, hi)
         image, hits = render_splats(positions, normals, areas, np.clip(rgb, 0, 1), view, width,
-                                    height, droplets=frame_droplets(entries[k][1]))
+                                    height, droplets=frame_droplets(entries[k][1], folder))
         if hits == 0:
             raise RenderError(f"frame {k}: the camera sees no particle (camera at "
                               f"{view.position} looking at {view.target})")

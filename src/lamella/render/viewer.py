@@ -33,7 +33,6 @@ Controls of the window (the "lamella" panel, bottom right, beside Polyscope's ow
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import sys
@@ -47,8 +46,15 @@ from typing import Any
 import numpy as np
 
 from lamella.io.atomic import atomic_path
-from lamella.io.vtk import read_pvd, read_vtp
-from lamella.render.frames import RenderError, frame_droplets, interference_colors
+from lamella.render.frames import (
+    RenderError,
+    check_camera,
+    frame_droplets,
+    interference_colors,
+    read_frame,
+    run_frames,
+    scene_render,
+)
 from lamella.render.preview import AMBIENT, BACKGROUND, DROPLET_COLOR, Camera
 
 __all__ = ["INTERFERENCE", "screenshot_run", "view_run"]
@@ -84,20 +90,7 @@ class _Run:
 
     def __init__(self, run_dir: str | os.PathLike[str]) -> None:
         self.folder = Path(run_dir)
-        if not self.folder.is_dir():
-            raise RenderError(f"{self.folder}: no such run folder")
-        pvd = self.folder / "film.pvd"
-        if pvd.exists():
-            try:
-                entries = [(float(t), self.folder / f) for t, f in read_pvd(pvd)]
-            except (OSError, ValueError) as err:
-                raise RenderError(f"{pvd}: cannot read the frame list: {err}") from None
-        else:
-            entries = [(math.nan, p)
-                       for p in sorted((self.folder / "frames").glob("frame_*.vtp"))]
-        if not entries:
-            raise RenderError(f"{self.folder}: the run folder has no frames")
-        self.entries = entries
+        self.entries = [(float(t), p) for t, p in run_frames(self.folder)]  # inside the folder
         self._cache: OrderedDict[int, _Frame] = OrderedDict()
         self._ranges: dict[str, tuple[float, float]] = {}
 
@@ -119,10 +112,7 @@ class _Run:
             self._cache.move_to_end(index)
             return self._cache[index]
         time_s, path = self.entries[index]
-        try:
-            positions, point_data, field_data = read_vtp(path)
-        except (OSError, ValueError) as err:
-            raise RenderError(f"{path}: cannot read the frame: {err}") from None
+        positions, point_data, field_data = read_frame(path)
         if math.isnan(time_s) and isinstance(field_data.get("time"), int | float):
             time_s = float(field_data["time"])
         count = len(positions)
@@ -130,7 +120,7 @@ class _Run:
                 if np.asarray(values).shape[:1] == (count,)
                 and np.asarray(values).dtype.kind in "fiub"}
         frame = _Frame(time_s, np.asarray(positions, dtype=np.float64), data,
-                       frame_droplets(path))
+                       frame_droplets(path, self.folder))
         self._cache[index] = frame
         while len(self._cache) > CACHED_FRAMES:
             self._cache.popitem(last=False)
@@ -157,14 +147,17 @@ class _Run:
         positions = self.frame(0).positions
         fitted = Camera.fit(positions) if len(positions) else Camera((0.1, -0.16, 0.09),
                                                                      (0.0, 0.0, 0.0))
-        try:
-            render = json.loads((self.folder / "run.json").read_text())["scene"]["render"]
-        except (OSError, KeyError, TypeError, json.JSONDecodeError):
+        render = scene_render(self.folder)
+        if not render.get("camera_position"):
             return fitted
-        if not isinstance(render, dict) or not render.get("camera_position"):
-            return fitted
+        where = f"{self.folder / 'run.json'}: scene.render"
         target = render.get("camera_target") or fitted.target
-        return Camera(tuple(render["camera_position"]), tuple(target))
+        try:
+            camera = Camera(tuple(render["camera_position"]), tuple(target))
+        except TypeError:
+            raise RenderError(f"{where}: camera_position and camera_target must be lists of "
+                              "three numbers") from None
+        return check_camera(camera, where)
 
 
 def _check_attribute(run: _Run, frame: _Frame, color_by: str | None, index: int) -> None:

@@ -4,8 +4,10 @@ terms and ``TopologyParameters`` from their generated tables (each parameter's s
 its declaration), ``Boundaries`` and ``Rupture`` events from the scene's own tables.
 
 ``scene_problems`` holds the checks that need more than one table (or the particles): the loader
-runs them with the file's name (``lamella validate`` and ``lamella run`` report them), and
-``build_simulation`` raises them as a ``SceneError``."""
+runs them with the file's name, and ``prepare_simulation`` (what ``lamella validate`` runs, and
+``build_simulation`` before the relaxation run, so ``lamella run`` too) runs them and those of
+the built simulation, raising a ``SceneError`` with one line per problem. Whatever the builders
+or the solver refuse beyond these checks is a ``SceneError`` line too, never a traceback."""
 
 from __future__ import annotations
 
@@ -30,9 +32,14 @@ from lamella.parameters import parameters_of
 from lamella.params import FilmParameters
 from lamella.physics.air import bubble_added_mass
 from lamella.physics.external import Poke
-from lamella.physics.surfactant import EquationOfState, elasticity, surface_tension
+from lamella.physics.surfactant import (
+    GAS_CONSTANT,
+    EquationOfState,
+    elasticity,
+    surface_tension,
+)
 from lamella.scene.load import SceneError
-from lamella.scene.schema import Scene, parameter_owners, scene_key
+from lamella.scene.schema import BYTES_PER_PARTICLE, Scene, parameter_owners, scene_key
 from lamella.solver import Simulation
 from lamella.state import FilmState, ParticleFlag
 from lamella.surface import PointSurface
@@ -40,7 +47,8 @@ from lamella.terms import Term
 from lamella.topology.params import Rupture, TopologyParameters
 
 __all__ = ["build_model", "build_parameters", "build_ruptures", "build_simulation",
-           "build_state", "build_terms", "build_topology", "scene_problems"]
+           "build_state", "build_terms", "build_topology", "estimated_particles",
+           "prepare_simulation", "scene_problems"]
 
 
 def _sampled(scene: Scene) -> FilmState:
@@ -224,12 +232,250 @@ def build_ruptures(scene: Scene) -> tuple[Rupture, ...]:
     return tuple(Rupture(r.time, r.center, r.radius) for r in scene.events.ruptures)
 
 
-def scene_problems(scene: Scene, state: FilmState | None = None) -> list[str]:
-    """What makes ``scene`` unusable beyond its tables' own checks, one ``key: message`` line
-    each (empty if nothing): the topology against the film and the ruptures against the film
-    and the scene's duration. ``state``: the scene's particles at t = 0 (default: built, only
-    if there are ruptures to place on the film)."""
-    problems = []
+_SIZE_KEY = {"sphere": "radius", "hemisphere": "radius", "disk": "radius", "square": "side",
+             "catenoid": "ring_radius", "ellipsoid": "semi_axes"}
+_WIRED = ("hemisphere", "disk", "square", "catenoid")  # the kinds held by a wire
+_HOLDS_GAS = ("sphere", "ellipsoid", "hemisphere")  # a hemisphere: a half bubble on a wall
+_PERTURBED = {"l2_mode": "sphere", "square_mode": "square"}  # the kind each perturbation fits
+
+
+def _size(g) -> float:
+    """The length the spacing must be below (the sampler's rule), m."""
+    return min(g.semi_axes) if g.kind == "ellipsoid" else getattr(g, _SIZE_KEY[g.kind])
+
+
+def _film_area(g) -> float:
+    """The sampled film's area, m^2 (the samplers' cells included; inf where it overflows; the
+    ellipsoid's by Thomsen's formula, within 1.1 %)."""
+    s = g.spacing
+    try:
+        if g.kind in ("sphere", "hemisphere"):
+            return (4.0 if g.kind == "sphere" else 2.0) * math.pi * g.radius * g.radius
+        if g.kind == "disk":
+            return math.pi * (g.radius + 0.5 * s) * (g.radius + 0.5 * s)
+        if g.kind == "square":
+            return (g.side + s) * (g.side + s)
+        if g.kind == "catenoid":
+            a = sample.catenoid_parameter(g.ring_radius, g.separation)
+            t = a * math.sinh(0.5 * g.separation / a)  # half the meridian's length
+            return 2.0 * math.pi * (t * math.sqrt(a * a + t * t) + a * a * math.asinh(t / a))
+        a, b, c = g.semi_axes
+        q = 1.6075
+        return 4.0 * math.pi * (((a * b) ** q + (a * c) ** q + (b * c) ** q) / 3.0) ** (1.0 / q)
+    except OverflowError:
+        return math.inf
+
+
+def estimated_particles(scene: Scene) -> float:
+    """The film's particle count at t = 0 estimated before sampling: its area / spacing^2
+    (inf where that overflows)."""
+    g = scene.geometry
+    try:
+        return max(4.0, _film_area(g) / (g.spacing * g.spacing))
+    except OverflowError:
+        return math.inf
+
+
+def _memory(count: float) -> str:
+    size = count * BYTES_PER_PARTICLE
+    for unit in ("bytes", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if size < 1024.0 or unit == "PiB":
+            return f"{size:.3g} {unit}"
+        size /= 1024.0
+    return ""  # unreachable
+
+
+def _many(count: float) -> str:
+    return f"about {count:.3g}" if math.isfinite(count) else "more than 1e308"
+
+
+def _particles_text(count: float) -> str:
+    if not math.isfinite(count):
+        return "more than 1e308 particles (its area overflows a float)"
+    return f"about {count:.3g} particles (about {_memory(count)} of memory)"
+
+
+def _geometry_problems(scene: Scene) -> list[str]:
+    """The geometry against the samplers and the particle limit: empty if it can be sampled."""
+    g, problems = scene.geometry, []
+    size_key = f"geometry.{_SIZE_KEY[g.kind]}"
+    size = _size(g)
+    if g.spacing >= size:
+        what = "min(geometry.semi_axes)" if g.kind == "ellipsoid" else size_key
+        problems.append(f"geometry.spacing: {g.spacing!r} m; allowed: < {what} = {size!r} m (a "
+                        "film needs more than one particle across)")
+    if g.kind == "catenoid":
+        limit = sample.CATENOID_MAX_ASPECT * g.ring_radius
+        if g.separation > limit:
+            problems.append(f"geometry.separation: {g.separation!r} m; allowed: <= {limit:.6g} m "
+                            f"({sample.CATENOID_MAX_ASPECT:.4f} x geometry.ring_radius): beyond "
+                            "it no catenoid joins the rings")
+    if problems:
+        return problems
+    count, limit = estimated_particles(scene), scene.limits.particles
+    if count > limit:
+        problems.append(f"geometry.spacing: {g.spacing!r} m on a {g.kind} of {size_key} "
+                        f"{_size_text(g)} gives {_particles_text(count)}; allowed: at most "
+                        f"limits.particles = {limit} (a coarser spacing, or raise it with --set "
+                        "limits.particles=N)")
+    return problems
+
+
+def _size_text(g) -> str:
+    return f"{list(g.semi_axes)!r} m" if g.kind == "ellipsoid" else f"{_size(g)!r} m"
+
+
+def _tension(scene: Scene, concentration: float) -> float:
+    """The tension of one interface at ``concentration`` (mol/m^2), N/m (-inf at or above the
+    Langmuir saturation)."""
+    s = scene.surfactant
+    rt = GAS_CONSTANT * s.temperature
+    if EquationOfState(s.equation_of_state) is EquationOfState.LINEAR:
+        return s.tension_clean - rt * concentration
+    if concentration >= s.saturation_concentration:
+        return -math.inf
+    return s.tension_clean + rt * s.saturation_concentration * math.log1p(
+        -concentration / s.saturation_concentration)
+
+
+def _concentrations(scene: Scene) -> list[tuple[str, float]]:
+    film = scene.film
+    found = [("film.surfactant_concentration", film.surfactant_concentration)]
+    if film.surfactant_spot is not None:
+        found.append(("film.surfactant_spot.concentration", film.surfactant_spot.concentration))
+    return found
+
+
+def _surfactant_problems(scene: Scene) -> list[str]:
+    """Concentrations at or above the Langmuir saturation, or whose tension is not > 0."""
+    s, problems = scene.surfactant, []
+    rt = GAS_CONSTANT * s.temperature
+    langmuir = EquationOfState(s.equation_of_state) is EquationOfState.LANGMUIR
+    if langmuir:  # gamma0 + R T G ln(1 - c / G) > 0
+        highest = -s.saturation_concentration * math.expm1(
+            -s.tension_clean / (rt * s.saturation_concentration))
+    else:
+        highest = s.tension_clean / rt
+    for key, c in _concentrations(scene):
+        if langmuir and c >= s.saturation_concentration:
+            problems.append(f"{key}: {c!r} mol/m^2 is at or above the Langmuir saturation "
+                            f"surfactant.saturation_concentration = "
+                            f"{s.saturation_concentration!r} mol/m^2; allowed: < {highest:.4g} "
+                            "mol/m^2 (a tension > 0)")
+        elif c >= highest:
+            problems.append(f"{key}: {c!r} mol/m^2 gives a surface tension of "
+                            f"{_tension(scene, c):.4g} N/m ({s.equation_of_state} law, "
+                            f"surfactant.tension_clean = {s.tension_clean!r} N/m); allowed: < "
+                            f"{highest:.4g} mol/m^2 (a tension > 0)")
+    return problems
+
+
+def _setting_problems(scene: Scene) -> list[str]:
+    """Settings that contradict each other or the geometry (each would be ignored or fail)."""
+    g, problems = scene.geometry, []
+    wanted = _PERTURBED.get(g.perturbation.kind)
+    if wanted is not None and g.kind != wanted:
+        problems.append(f"geometry.perturbation.kind: {g.perturbation.kind!r} on a {g.kind}; "
+                        "allowed: 'l2_mode' on a sphere, 'square_mode' on a square, or 'none'")
+    if scene.gas.enclosed and g.kind not in _HOLDS_GAS:
+        problems.append(f"gas.enclosed: true on a {g.kind}, which encloses no gas; allowed: "
+                        "true on a sphere, an ellipsoid or a hemisphere (a half bubble on a "
+                        "wall), else false")
+    if scene.air.model == "bubble" and g.kind == "square":
+        problems.append("air.model: 'bubble' needs the geometry's radius, and a square has "
+                        "none; allowed: 'constant' (with air.added_mass) or 'none' on a square")
+    wires = scene.boundaries.wires
+    for k, spec in enumerate(wires):
+        key = f"boundaries.wires.{k}"
+        if g.kind not in _WIRED:
+            problems.append(f"{key}: a {g.kind} has no wire to move; allowed: "
+                            "[[boundaries.wires]] only on a hemisphere, disk, square or catenoid")
+            continue
+        if spec.which != "all" and g.kind != "catenoid":
+            problems.append(f"{key}.which: {spec.which!r} selects no wire particle: the "
+                            f"{g.kind}'s wire lies in the plane z = 0 of its sampled frame; "
+                            "allowed: 'all'")
+        for j in range(k):
+            if "all" in (spec.which, wires[j].which) or spec.which == wires[j].which:
+                problems.append(f"{key}.which: {spec.which!r} overlaps boundaries.wires.{j} "
+                                f"({wires[j].which!r}); allowed: each wire particle in at "
+                                "most one wire")
+                break
+        motion = spec.motion
+        if motion.kind == "rotation" and not any(motion.axis):
+            problems.append(f"{key}.motion.axis: {list(motion.axis)!r}; allowed: a non-zero "
+                            "direction")
+    for k, o in enumerate(scene.boundaries.obstacles):
+        key = f"boundaries.obstacles.{k}"
+        if o.kind == "plane" and not any(o.normal):
+            problems.append(f"{key}.normal: {list(o.normal)!r}; allowed: a non-zero vector")
+        if o.kind == "box":
+            axes = [axis for axis, lo, hi in zip("xyz", o.lower, o.upper, strict=True)
+                    if not lo < hi]
+            if axes:
+                problems.append(f"{key}.upper: {list(o.upper)!r} is not above lower "
+                                f"{list(o.lower)!r} in {', '.join(axes)}; allowed: upper > "
+                                "lower in every component")
+    if scene.events.ruptures and not scene.topology.enabled:
+        problems.append(f"events.ruptures: {len(scene.events.ruptures)} given with "
+                        "topology.enabled = false (a rupture is a topology change); allowed: "
+                        "topology.enabled = true, or no [[events.ruptures]]")
+    return problems
+
+
+def _duration(scene: Scene) -> tuple[float, str]:
+    """Simulated time a run takes, s (relaxation included), and how it is made up."""
+    out, relax = scene.output, scene.solver.relax_time
+    text = f"{out.frames} frame{'s' if out.frames != 1 else ''} x {out.frame_time!r} s"
+    if relax > 0.0:
+        text = f"solver.relax_time {relax!r} s + {text}"
+    return relax + out.frames * out.frame_time, text
+
+
+def _steps_problem(scene: Scene, steps: float, dt_text: str, exact: bool) -> list[str]:
+    limit = scene.limits.steps
+    if not steps > limit:
+        return []
+    duration, text = _duration(scene)
+    many = _many(steps) if exact else f"at least {_many(steps).removeprefix('about ')}"
+    return [f"output.frame_time: {text} = {duration:.4g} s need {many} time steps ({dt_text}); "
+            f"allowed: at most limits.steps = {limit} (raise it with --set limits.steps=N)"]
+
+
+def _step_bound_problems(scene: Scene, tension_ok: bool) -> list[str]:
+    """A lower bound on the steps before sampling: dt is at most solver.max_dt, and at most
+    the flexural bound courant x dx / sqrt(2 gamma / (rho h + m_air)) with the largest tension
+    at t = 0, the thinnest film and dx taken as twice the spacing (the samplers' spacings are
+    within that)."""
+    duration, _ = _duration(scene)
+    dt, dt_text = scene.solver.max_dt, f"dt <= solver.max_dt = {scene.solver.max_dt!r} s"
+    if tension_ok:
+        film = scene.film
+        thinnest = min(film.thickness, film.upper_thickness or film.thickness)
+        tension = max(_tension(scene, c) for _, c in _concentrations(scene))
+        try:
+            inertia = scene.fluid.density * thinnest + air_added_mass_of(scene)
+            flexural = scene.solver.courant * 2.0 * scene.geometry.spacing / math.sqrt(
+                2.0 * tension / inertia)
+        except (ValueError, ArithmeticError):
+            flexural = math.inf
+        if flexural < dt:
+            dt, dt_text = flexural, (
+                f"dt <= {flexural:.3g} s, the flexural bound at fluid.density = "
+                f"{scene.fluid.density!r} kg/m^3, a thickness of {thinnest!r} m and a tension "
+                f"of {tension:.4g} N/m")
+    try:
+        steps = duration / dt
+    except (OverflowError, ZeroDivisionError):
+        steps = math.inf
+    return _steps_problem(scene, steps, dt_text, exact=False)
+
+
+def _table_problems(scene: Scene) -> tuple[list[str], bool]:
+    """Every problem found without particles, and whether the geometry can be sampled."""
+    geometry = _geometry_problems(scene)
+    surfactant = _surfactant_problems(scene)
+    problems = [*geometry, *surfactant, *_setting_problems(scene)]
     try:
         build_topology(scene)
     except ValueError as exc:  # a bound the schema does not mirror
@@ -243,7 +489,6 @@ def scene_problems(scene: Scene, state: FilmState | None = None) -> list[str]:
                         f"thickness {thinnest!r} m ({thinnest_key}): the whole film would "
                         "rupture at once")
     end = scene.output.frames * scene.output.frame_time
-    placed = []  # the ruptures to place on the film
     for k, spec in enumerate(scene.events.ruptures):
         key = f"events.ruptures.{k}"
         try:
@@ -254,25 +499,68 @@ def scene_problems(scene: Scene, state: FilmState | None = None) -> list[str]:
         if spec.time > end * (1.0 + 1e-12):
             problems.append(f"{key}.time: {spec.time!r} s never happens: the scene ends at "
                             f"{end:.6g} s (output.frames x output.frame_time)")
-        placed.append((key, spec))
-    if not placed:
-        return problems
-    if state is None:
-        try:
-            state = build_state(scene)
-        except ValueError:  # a geometry that cannot be sampled: build_simulation says why
-            return problems
+    problems += _step_bound_problems(scene, tension_ok=not surfactant)
+    return problems, not geometry
+
+
+def _particle_problems(scene: Scene, state: FilmState) -> list[str]:
+    """The checks against the particles at t = 0: the exact count against limits.particles and
+    topology.max_particles, each rupture on the film."""
+    problems = []
+    if state.count > scene.limits.particles:
+        problems.append(f"geometry.spacing: {scene.geometry.spacing!r} m gives {state.count} "
+                        f"particles (about {_memory(state.count)} of memory); allowed: at most "
+                        f"limits.particles = {scene.limits.particles} (a coarser spacing, or "
+                        "raise it with --set limits.particles=N)")
+    budget = scene.topology.max_particles
+    if scene.topology.enabled and budget is not None and budget < state.count:
+        problems.append(f"topology.max_particles: {budget} is below the {state.count} particles "
+                        "of the film at t = 0; allowed: >= that count (or leave it out: 4 x the "
+                        "initial count)")
     free = ~(state.has_flag(ParticleFlag.RIM) | state.has_flag(ParticleFlag.FIXED))
     film_positions = state.positions[free]
-    for key, spec in placed:
+    for k, spec in enumerate(scene.events.ruptures):
+        try:
+            Rupture(spec.time, spec.center, spec.radius)
+        except ValueError:  # reported by _table_problems
+            continue
         offsets = film_positions - np.asarray(spec.center)
         distance = float(np.sqrt(np.min(np.einsum("ij,ij->i", offsets, offsets)))
                          ) if len(offsets) else math.inf
         if distance > spec.radius:
-            problems.append(f"{key}.center: {list(spec.center)!r} m is outside the film: the "
-                            f"nearest free film particle is {distance:.4g} m away, more than "
-                            f"the radius {spec.radius!r} m")
+            problems.append(f"events.ruptures.{k}.center: {list(spec.center)!r} m is outside the "
+                            f"film: the nearest free film particle is {distance:.4g} m away, "
+                            f"more than the radius {spec.radius!r} m")
     return problems
+
+
+def scene_problems(scene: Scene, state: FilmState | None = None) -> list[str]:
+    """What makes ``scene`` unusable beyond its tables' own checks, one ``key: message`` line
+    each (empty if nothing):
+
+    - without particles: the geometry against its sampler (spacing below the size, the
+      catenoid's critical separation) and the particle count estimated from its area against
+      ``limits.particles``; surfactant at or above the Langmuir saturation or with a tension
+      <= 0; settings that contradict each other or the geometry (a perturbation of another
+      surface, gas in an open film, a bubble's air on a square, wires on a film without one or
+      selecting none, a zero obstacle normal, a box with lower >= upper, ruptures with the
+      topology off); the topology against the film; the ruptures' times; a lower bound of the
+      steps against ``limits.steps``;
+    - with the particles (``state``, the scene's film at t = 0; default: built, only if there
+      are ruptures to place on the film): the exact count against ``limits.particles`` and
+      ``topology.max_particles``, each rupture on the film.
+
+    ``prepare_simulation`` runs these and the checks of the built simulation (its stable dt
+    against ``limits.steps``)."""
+    problems, sampleable = _table_problems(scene)
+    if not sampleable or (state is None and not scene.events.ruptures):
+        return problems
+    if state is None:
+        try:
+            state = build_state(scene)
+        except (ValueError, ArithmeticError):  # prepare_simulation says why
+            return problems
+    return problems + _particle_problems(scene, state)
 
 
 def build_model(scene: Scene, state: FilmState) -> Model:
@@ -282,19 +570,54 @@ def build_model(scene: Scene, state: FilmState) -> Model:
                        ruptures=build_ruptures(scene))
 
 
+def _refuse(scene: Scene, lines: list[str]) -> None:
+    source = scene._source
+    raise SceneError("\n".join(f"{source}: {line}" if source else line for line in lines))
+
+
+def _attempt(scene: Scene, what: str, build, *args, **kwargs):
+    """``build(*args, **kwargs)``, its ValueError (or arithmetic error) a SceneError line: a
+    check the scene layer does not mirror still ends in one line, never a traceback."""
+    try:
+        return build(*args, **kwargs)
+    except (ValueError, ArithmeticError) as exc:
+        _refuse(scene, [f"{what}: {exc}"])
+
+
+def prepare_simulation(scene: Scene) -> Simulation:
+    """The Simulation of ``scene`` at t = 0 before its relaxation run, after every check that
+    ``lamella run`` makes before it starts (``lamella validate`` runs exactly this):
+    ``scene_problems`` without particles, then with them, then the built simulation's stable dt
+    against ``limits.steps``. Raises SceneError, one ``key: message`` line per problem (each
+    prefixed with the scene's file when it was loaded from one)."""
+    problems, _ = _table_problems(scene)
+    if problems:
+        _refuse(scene, problems)
+    state = _attempt(scene, "geometry: the film cannot be sampled", build_state, scene)
+    problems = _particle_problems(scene, state)
+    if problems:
+        _refuse(scene, problems)
+    model = _attempt(scene, "the model cannot be built", build_model, scene, state)
+    sim = _attempt(
+        scene, "the film at t = 0", Simulation.from_model, model, state,
+        enclosed="all" if scene.gas.enclosed else (),
+        outside_pressure=scene.gas.outside_pressure, adiabatic_index=scene.gas.adiabatic_index,
+        gas_reference=scene.gas.reference_point, seed=scene.geometry.seed)
+    dt, bound = sim.stable_dt()
+    duration, _ = _duration(scene)
+    steps = duration / dt if dt > 0.0 else math.inf
+    problems = _steps_problem(scene, steps, f"the stable dt of the film at t = 0 is {dt:.3g} s, "
+                              f"its {bound} bound", exact=True)
+    if problems:
+        _refuse(scene, problems)
+    return sim
+
+
 def build_simulation(scene: Scene) -> Simulation:
     """The Simulation of ``scene`` at t = 0 (after the scene's relaxation run, if any).
 
-    Raises SceneError (``key: message`` lines) if ``scene_problems`` finds any."""
-    state = build_state(scene)
-    problems = scene_problems(scene, state)
-    if problems:
-        raise SceneError("\n".join(problems))
-    model = build_model(scene, state)
-    sim = Simulation.from_model(
-        model, state, enclosed="all" if scene.gas.enclosed else (),
-        outside_pressure=scene.gas.outside_pressure, adiabatic_index=scene.gas.adiabatic_index,
-        gas_reference=scene.gas.reference_point, seed=scene.geometry.seed)
+    Raises SceneError (``key: message`` lines) for every problem ``prepare_simulation`` finds."""
+    sim = prepare_simulation(scene)
     if scene.solver.relax_time > 0.0:
         sim.relax(scene.solver.relax_time, scene.solver.relax_damping_time)
     return sim

@@ -1,7 +1,13 @@
 """Load a scene from a preset name or a TOML file, apply ``key.path=value`` overrides, validate.
 
 Every error is a ``SceneError`` (a ValueError) that names the file, the key path, the value and
-what is allowed; an unknown key comes with a did-you-mean suggestion.
+what is allowed, one line per problem; an unknown key comes with a did-you-mean suggestion. A
+file that is not UTF-8 text (a binary file) is one such line too.
+
+Loading runs the tables' own checks and the cheap cross-checks of
+``lamella.scene.builders.scene_problems`` (no particles are made);
+``lamella.scene.builders.prepare_simulation`` adds those that need the particles (``lamella
+validate`` and ``lamella run`` both run it).
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ from lamella.scene.schema import Scene, scene_model
 __all__ = ["SceneError", "load_scene", "parse_override", "preset_names", "preset_path"]
 
 PRESETS = Path(__file__).parent / "presets"
+MAX_SCENE_BYTES = 1 << 20  # a scene is a few kB: a larger file is something else (read no more)
 
 
 class SceneError(ValueError):
@@ -43,15 +50,27 @@ def preset_path(name: str) -> Path:
 
 def parse_override(text: str) -> tuple[str, Any]:
     """``key.path=value`` from the command line: the value is read as a TOML value (numbers,
-    booleans, strings in quotes, arrays), else taken as a bare string."""
+    booleans, strings in quotes, arrays), else as a number if Python reads it as one (``.5``,
+    ``1.``), else taken as a bare string; so that an override keeps its type (the scene's
+    types are strict: ``"3"`` is no integer)."""
     key, sep, value = text.partition("=")
     if not sep or not key.strip():
         raise SceneError(f"--set {text!r}: allowed: key.path=value, e.g. solver.courant=0.5")
     try:
         parsed = tomllib.loads(f"v = {value.strip()}")["v"]
     except tomllib.TOMLDecodeError:
-        parsed = value.strip()
+        parsed = _number(value.strip())
     return key.strip(), parsed
+
+
+def _number(text: str) -> Any:
+    """``text`` as an int or a float if Python reads it as one, else ``text``."""
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            continue
+    return text
 
 
 def _apply(raw: dict, key: str, value: Any, source: str) -> None:
@@ -86,6 +105,20 @@ def _model_at(loc: tuple) -> type[BaseModel] | None:
     return model
 
 
+_WANTED = {  # pydantic's type errors (strict: no coercion) -> what a scene file must hold
+    "float_type": "a number (a TOML integer or float, not in quotes)",
+    "int_type": "an integer (a TOML integer: no quotes, no decimal point)",
+    "bool_type": "true or false (not in quotes)",
+    "string_type": "a string in quotes",
+    "tuple_type": "an array",
+    "list_type": "an array",
+    "model_type": "a table",
+    "dict_type": "a table",
+}
+_TOML_TYPES = {str: "a string", bool: "a boolean", int: "an integer", float: "a float",
+               list: "an array", dict: "a table"}
+
+
 def _describe(error: dict, source: str) -> str:
     loc = tuple(error["loc"])
     path = ".".join(str(p) for p in loc) or "(top level)"
@@ -99,6 +132,9 @@ def _describe(error: dict, source: str) -> str:
     if kind == "missing":
         return f"{source}: {path}: required key is missing"
     value = error.get("input")
+    if kind in _WANTED:
+        return (f"{source}: {path}: {value!r} is {_TOML_TYPES.get(type(value), 'a value')}; "
+                f"allowed: {_WANTED[kind]}")
     message = error["msg"]
     if kind == "value_error":
         message = message.removeprefix("Value error, ")
@@ -119,6 +155,7 @@ def validate(raw: Mapping, source: str) -> Scene:
     problems = scene_problems(scene)
     if problems:
         raise SceneError("\n".join(f"{source}: {line}" for line in problems))
+    scene._source = source
     return scene
 
 
@@ -130,9 +167,22 @@ def load_scene(name_or_path: str | Path, overrides: Mapping[str, Any] | None = N
         path = preset_path(str(name_or_path))
     source = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with path.open("rb") as file:
+            data = file.read(MAX_SCENE_BYTES + 1)
     except OSError as exc:
         raise SceneError(f"{source}: cannot be read ({exc.strerror})") from None
+    if len(data) > MAX_SCENE_BYTES:
+        raise SceneError(f"{source}: more than {MAX_SCENE_BYTES} bytes, not a scene file; "
+                         "allowed: a TOML scene file (a few kilobytes)")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SceneError(f"{source}: not a text file (byte 0x{data[exc.start]:02x} at offset "
+                         f"{exc.start} is not UTF-8); allowed: a TOML scene file in UTF-8"
+                         ) from None
+    if "\x00" in text:
+        raise SceneError(f"{source}: not a text file (a NUL byte at offset "
+                         f"{data.index(0)}); allowed: a TOML scene file in UTF-8")
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

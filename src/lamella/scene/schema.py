@@ -1,6 +1,12 @@
 """The scene file format: pydantic models, one per TOML table. SI units in every description,
 enums as strings, unknown keys are errors.
 
+Values are typed strictly, the same way in both kinds of tables: a number is a TOML integer or
+float (an integer is accepted where a float is asked for, a string never: ``spacing = "2e-3"`` is
+an error), an integer only a TOML integer (not ``3.0`` nor ``"3"``), a flag only ``true`` or
+``false`` (not ``"yes"`` nor ``1``). ``--set key=value`` reads the value as a TOML value, so
+overrides stay typed.
+
 Two kinds of tables:
 
 - the scene's own description (what to sample, where, what encloses gas, what to write):
@@ -24,23 +30,37 @@ from dataclasses import MISSING
 from dataclasses import Field as DataclassField
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    StrictBool,
+    create_model,
+    model_validator,
+)
 
 from lamella.parameters import parameters_of
 from lamella.params import FilmParameters
 from lamella.terms import registry
 from lamella.topology.params import TopologyParameters
 
-__all__ = ["SCHEMA_VERSION", "Scene", "parameter_owners", "scene_key", "scene_model"]
+__all__ = ["BYTES_PER_PARTICLE", "SCHEMA_VERSION", "Scene", "parameter_owners", "scene_key",
+           "scene_model"]
 
 SCHEMA_VERSION = 1
 
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-Finite = Annotated[float, Field(allow_inf_nan=False)]
+# strict: a float accepts an int but no string or bool; an int accepts only an int
+Positive = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(strict=True, ge=0, allow_inf_nan=False)]
+Finite = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 Vector = tuple[Finite, Finite, Finite]
-AboveOne = Annotated[float, Field(gt=1, allow_inf_nan=False)]
-Count = Annotated[int, Field(ge=1)]
+Count = Annotated[int, Field(strict=True, ge=1)]
+Flag = StrictBool
+
+BYTES_PER_PARTICLE = 2048
+"""Peak memory of a step per film particle, bytes, for the estimate behind ``limits.particles``
+(measured: 1.6 KiB per particle over a step of a 125k-particle bubble, rounded up)."""
 
 
 class Table(BaseModel):
@@ -81,9 +101,9 @@ class Geometry(Table):
     separation: Positive | None = Field(None, description="Catenoid ring separation, m.")
     semi_axes: tuple[Positive, Positive, Positive] | None = Field(
         None, description="Ellipsoid semi-axes (a, b, c), m.")
-    jitter: Annotated[float, Field(ge=0, lt=0.5)] = Field(
+    jitter: Annotated[float, Field(strict=True, ge=0, lt=0.5)] = Field(
         0.0, description="Random tangential displacement of each particle, in spacings.")
-    seed: Annotated[int, Field(ge=0)] = Field(0, description="Seed of the jitter.")
+    seed: Annotated[int, Field(strict=True, ge=0)] = Field(0, description="Seed of the jitter.")
     rotation: Vector = Field(
         (0.0, 0.0, 0.0), description="Rotation of the sampled surface about x, then y, then z "
         "(degrees), e.g. (90, 0, 0) stands a disk in the plane normal to y.")
@@ -126,10 +146,10 @@ class Film(Table):
 class Gas(Table):
     """Gas enclosed by a closed film."""
 
-    enclosed: bool = Field(False, description="The film encloses gas (a bubble), at rest with "
+    enclosed: Flag = Field(False, description="The film encloses gas (a bubble), at rest with "
                            "its Laplace pressure at t = 0.")
     outside_pressure: Positive = Field(101325.0, description="Pressure outside, Pa.")
-    adiabatic_index: Annotated[float, Field(ge=1.0, le=5.0 / 3.0)] = Field(
+    adiabatic_index: Annotated[float, Field(strict=True, ge=1.0, le=5.0 / 3.0)] = Field(
         1.0, description="1 isothermal, 1.4 adiabatic air.")
     reference_point: Vector | None = Field(
         None, description="Point for the gas volume by the divergence theorem, m (on the plane "
@@ -142,7 +162,7 @@ class Air(Table):
     model: Literal["none", "bubble", "constant"] = Field(
         "none", description="Air's added mass on normal motion: 'bubble' rho_air R "
         "(1/(l+1) + 1/l) with the geometry's radius, 'constant' the value below.")
-    degree: Annotated[int, Field(ge=1)] = Field(2, description="Shape-mode degree l ('bubble').")
+    degree: Count = Field(2, description="Shape-mode degree l ('bubble').")
     added_mass: NonNegative = Field(0.0, description="Added mass per area, kg/m^2 ('constant').")
 
 
@@ -216,15 +236,32 @@ class Events(Table):
 class Output(Table):
     """What the run folder gets."""
 
-    frames: Annotated[int, Field(ge=1)] = Field(50, description="Frames to write.")
+    frames: Count = Field(50, description="Frames to write.")
     frame_time: Positive = Field(1e-3, description="Simulated time per frame, s.")
-    checkpoint_every: Annotated[int, Field(ge=1)] = Field(10, description="A checkpoint every "
+    checkpoint_every: Count = Field(10, description="A checkpoint every "
                                                           "this many frames.")
-    vtk: bool = Field(True, description="Write frames/frame_NNNNN.vtp and film.pvd.")
-    usd: bool = Field(True, description="Write film.usdc (time-sampled points and primvars).")
-    mesh: bool = Field(True, description="Also write the film's triangle mesh (vertices at the "
+    vtk: Flag = Field(True, description="Write frames/frame_NNNNN.vtp and film.pvd.")
+    usd: Flag = Field(True, description="Write film.usdc (time-sampled points and primvars).")
+    mesh: Flag = Field(True, description="Also write the film's triangle mesh (vertices at the "
                        "particles): frames/surface_NNNNN.vtp and .ply, surface.pvd, and "
                        "/film/surface in film.usdc.")
+
+
+class Limits(Table):
+    """Guards against runs that would exhaust the machine or never finish; not in run.json.
+
+    Checked before anything is allocated or run, by ``lamella validate`` and ``lamella run``
+    alike. Not part of the scene's identity: they are left out of its dump, its hash and
+    run.json, so raising one with ``--set`` does not stop a resume."""
+
+    particles: Count = Field(2_000_000, description="The most film particles at t = 0: the "
+                             "count is estimated from the geometry's area / spacing^2 before "
+                             "sampling (each needs about 2 KiB while stepping, so the default "
+                             "is about 4 GiB), and checked exactly once sampled.")
+    steps: Count = Field(100_000_000, description="The most time steps a run may need: "
+                         "(solver.relax_time + output.frames x output.frame_time) / dt, with dt "
+                         "bounded by solver.max_dt and the flexural bound before sampling, and "
+                         "the stable dt of the film at t = 0 once sampled.")
 
 
 class Render(Table):
@@ -292,7 +329,7 @@ def _pydantic_field(field: DataclassField) -> tuple[Any, Any]:
     limits = {k: v for k, v in (("gt", bounds.gt), ("ge", bounds.ge), ("lt", bounds.lt),
                                 ("le", bounds.le)) if v is not None}
     if isinstance(default, bool):
-        annotation: Any = bool
+        annotation: Any = Flag
     elif isinstance(default, enum.Enum):
         annotation = Literal[tuple(member.value for member in type(default))]
         default = default.value
@@ -301,7 +338,7 @@ def _pydantic_field(field: DataclassField) -> tuple[Any, Any]:
     elif bounds.integer:
         annotation = Annotated[int, Field(strict=True, **limits)]
     else:
-        annotation = Annotated[float, Field(allow_inf_nan=False, **limits)]
+        annotation = Annotated[float, Field(strict=True, allow_inf_nan=False, **limits)]
     if meta["optional"]:
         annotation = annotation | None
     return annotation, Field(default, description=_description(field))
@@ -325,7 +362,7 @@ def _parameter_tables() -> dict[str, type[Table]]:
             term_tables.setdefault(term, {})
             term_docs[term] = " ".join((owner.__doc__ or "").strip().split("\n\n")[0].split())
             if owner.optional:
-                term_tables[term]["enabled"] = (bool, Field(False, description=(
+                term_tables[term]["enabled"] = (Flag, Field(False, description=(
                     f"Include the {term} term (off by default).")))
         for field in parameters_of(owner):
             key = scene_key(field, table)
@@ -349,6 +386,13 @@ def _parameter_tables() -> dict[str, type[Table]]:
     return tables
 
 
+class _SceneBase(Table):
+    """The base of ``Scene``: the file it was loaded from, for messages (not a field: it is in
+    no dump, hash or schema)."""
+
+    _source: str = PrivateAttr("")
+
+
 _MODELS: dict[tuple, type[Table]] = {}
 
 
@@ -358,7 +402,7 @@ def scene_model() -> type[Table]:
     if signature not in _MODELS:
         t = _parameter_tables()
         scene = create_model(
-            "Scene", __base__=Table, __doc__="A lamella scene: one TOML file.",
+            "Scene", __base__=_SceneBase, __doc__="A lamella scene: one TOML file.",
             schema_version=(Literal[1], Field(description="Scene format version: 1.")),
             scene=(SceneInfo, ...),
             geometry=(Geometry, ...),
@@ -375,6 +419,7 @@ def scene_model() -> type[Table]:
             terms=(t["terms"], Field(default_factory=t["terms"])),
             output=(Output, Field(default_factory=Output)),
             render=(Render, Field(default_factory=Render)),
+            limits=(Limits, Field(default_factory=Limits, exclude=True)),
         )
         _MODELS[signature] = scene
     return _MODELS[signature]
