@@ -222,3 +222,26 @@ def test_resume_adds_the_frame_a_checkpoint_holds_that_run_json_does_not_list(tm
     runner.run(scene, out, 4, resume=True)
     assert outputs(out) == outputs(tmp_path / "full")
     assert frames_of(out) == frames_of(tmp_path / "full")
+
+
+def test_ctrl_c_while_the_kernels_run(tmp_path):
+    """No delay at all, and a film whose steps are mostly Numba kernels (804 particles, 10
+    steps per frame): the signal lands in a kernel most of the time; it must wait for the step's
+    end (before: SystemError from the kernel's dispatcher, exit 1, no checkpoint)."""
+    heavier = {**SETTINGS, "geometry.spacing": 1.25e-3, "solver.max_dt": 2e-5}
+    sets = [arg for key, value in heavier.items()
+            for arg in ("--set", f"{key}={json.dumps(value)}")]
+    base = [sys.executable, "-m", "lamella", "run", "oscillating_bubble", *sets, "--quiet"]
+    subprocess.run([*base, "--out", str(tmp_path / "reference")], check=True)
+    out = tmp_path / "run"
+    process = subprocess.Popen([*base, "--out", str(out)], stderr=subprocess.PIPE, text=True)
+    wait_for(out / "frames" / "frame_00001.vtp", process)
+    time.sleep(0.15)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    assert "Traceback" not in err and "SystemError" not in err, err
+    resumed = subprocess.run([*base, "--out", str(out), "--resume"], capture_output=True,
+                             text=True)
+    assert resumed.returncode == 0, resumed.stderr
+    assert_same_run(out, tmp_path / "reference")
