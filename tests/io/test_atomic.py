@@ -104,3 +104,12 @@ def test_short_array_names_the_file(tmp_path: Path) -> None:
     path.write_text(text.replace('NumberOfPoints="40"', 'NumberOfPoints="41"'))
     with pytest.raises(ValueError, match=r"frame\.vtp"):
         read_vtp(path)
+
+
+def test_a_write_error_names_the_file_not_its_temporary(tmp_path):
+    target = tmp_path / "run.json"
+    with pytest.raises(OSError) as info, atomic_path(target) as tmp, open(tmp, "wb"):
+        raise OSError(28, "No space left on device")
+    assert info.value.errno == 28 and info.value.filename == str(target)
+    assert str(target) in str(info.value) and ".tmp-" not in str(info.value)
+    assert not list(tmp_path.iterdir())

@@ -81,6 +81,12 @@ def atomic_path(path: str | os.PathLike[str], *, suffix: str = "") -> Iterator[P
             raise OSError(f"{target}: nothing was written (the temporary {temporary} is missing)")
         _fsync_file(temporary)
         os.replace(temporary, target)
+    except OSError as exc:
+        _remove_quietly(temporary)
+        if exc.errno is not None and exc.filename in (None, str(temporary), temporary):
+            # name the file the user knows, not the temporary (a full disk while writing)
+            raise OSError(exc.errno, exc.strerror or str(exc), str(target)) from exc
+        raise
     except BaseException:
         _remove_quietly(temporary)
         raise
