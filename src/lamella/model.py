@@ -181,6 +181,18 @@ class Model:
                 moved.append(PolygonRim(motion.at(rim.vertices, time)[0], rim.closed))
         return tuple(moved)
 
+    def misfit(self, film: FilmState, gases, whose: str = "the model") -> str | None:
+        """Why a film and its gases cannot continue this model (None if they can): its wire
+        particles (RIM or FIXED) must be the model's, and every gas must index the film."""
+        wires = int(np.count_nonzero(wire_mask(film)))
+        if wires != self.wire_count:
+            return f"{wires} wire particles (RIM or FIXED); {whose} has {self.wire_count}"
+        for k, gas in enumerate(gases):
+            particles = gas.particles
+            if particles.size and not 0 <= particles.min() <= particles.max() < film.count:
+                return f"gases[{k}].particles: indices outside the {film.count} particles"
+        return None
+
     @property
     def contact_margin(self) -> float:
         """Distance from an obstacle at which contact starts, m."""

@@ -137,15 +137,13 @@ def _remove_temporaries(out_dir: Path) -> int:
     return removed
 
 
-def _test_delay(where: str) -> None:
+def _test_delays() -> dict[str, float]:
     """Tests widen the moments they interrupt: ``LAMELLA_TEST_DELAY="frame=0.2,step=0.01"``
-    sleeps that many seconds before each frame's files ("frame"), checkpoint ("checkpoint"),
-    ``run.json`` ("record") or after each step ("step")."""
-    spec = os.environ.get("LAMELLA_TEST_DELAY")
-    if spec:
-        delays = dict(item.split("=") for item in spec.split(","))
-        if where in delays:
-            time.sleep(float(delays[where]))
+    makes a run sleep that many seconds before each frame's files ("frame"), checkpoint
+    ("checkpoint"), ``run.json`` ("record") or after each step ("step"); read once per run."""
+    spec = os.environ.get("LAMELLA_TEST_DELAY", "")
+    return {name: float(value) for name, value in
+            (item.split("=") for item in spec.split(",") if item)}
 
 
 def _version() -> str:
@@ -367,15 +365,20 @@ def _run_locked(scene: Scene, sim: Simulation, out: Path, total: int, resume: bo
                                            [(f["frame"], f["time"]) for f in record["frames"]])
     progress = Progress(total, quiet, diagnostics, sim.steps)
     wall = time.perf_counter()
+    delays = _test_delays()
+
+    def delay(where: str) -> None:
+        if where in delays:
+            time.sleep(delays[where])
 
     def write_frame(frame: int) -> None:
-        _test_delay("frame")
+        delay("frame")
         recorder.write_frame(frame, frame_view(sim, scene.output.mesh))
         record["frames"] = [f for f in record["frames"] if f["frame"] != frame] + [
             {"frame": frame, **_diag_json(sim)}]
 
     def checkpoint(frame: int) -> Path:
-        _test_delay("checkpoint")
+        delay("checkpoint")
         path = out / "checkpoints" / f"checkpoint_{frame:05d}.npz"
         save_checkpoint(path, sim.sim_state, frame, digest)
         saved["checkpoint"] = frame
@@ -384,14 +387,14 @@ def _run_locked(scene: Scene, sim: Simulation, out: Path, total: int, resume: bo
         return path
 
     def save_record(status: str) -> None:
-        _test_delay("record")
+        delay("record")
         record["status"] = status
         record["timings"] = {**sim.timings, "wall_s": time.perf_counter() - wall}
         atomic_write_text(out / "run.json", json.dumps(jsonable(record), indent=1) + "\n")
         saved["frame"] = record["frames"][-1]["frame"] if record["frames"] else None
 
     def between_steps() -> None:
-        _test_delay("step")
+        delay("step")
         interrupts.check()
 
     frame = first

@@ -35,7 +35,7 @@ import numpy as np
 from lamella._validate import seed as as_seed
 from lamella.droplets import DropletState, coalesce
 from lamella.errors import SimulationError
-from lamella.model import Boundaries, Model, Wire, wire_mask
+from lamella.model import Boundaries, Model, Wire
 from lamella.params import FilmParameters
 from lamella.physics import gas as gas_model
 from lamella.physics.thickness import match_volume
@@ -163,15 +163,9 @@ class Simulation:
         where they exist (``SimState.fields`` says why). ValueError if the film's wire
         particles are not the model's or a gas indexes outside the film."""
         film = state.film
-        wires = int(np.count_nonzero(wire_mask(film)))
-        if wires != self.model.wire_count:
-            raise ValueError(f"state.film: {wires} wire particles (RIM or FIXED); the model "
-                             f"has {self.model.wire_count}")
-        for k, gas in enumerate(state.gases):
-            if gas.particles.size and not 0 <= gas.particles.min() <= gas.particles.max() \
-                    < film.count:
-                raise ValueError(f"state.gases[{k}].particles: indices outside the "
-                                 f"{film.count} particles")
+        problem = self.model.misfit(film, state.gases)
+        if problem is not None:
+            raise ValueError(f"state: {problem}")
         if workspace is None:
             workspace = geometry(self.model, film, state.clock.steps,
                                  strict=not self.model.topology.enabled)

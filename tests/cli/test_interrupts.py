@@ -24,11 +24,15 @@ SETTINGS = {"geometry.spacing": 2e-3, "output.frames": 6, "output.frame_time": 2
             "output.usd": False}  # 314 particles, 4 steps per frame
 
 
-def command(out: Path, *extra: str) -> list[str]:
-    sets = [arg for key, value in SETTINGS.items()
+def overrides(settings: dict) -> list[str]:
+    """``--set key=value`` arguments of ``settings``."""
+    return [arg for key, value in settings.items()
             for arg in ("--set", f"{key}={json.dumps(value)}")]
-    return [sys.executable, "-m", "lamella", "run", "oscillating_bubble", *sets, "--out",
-            str(out), "--quiet", *extra]
+
+
+def command(out: Path, *extra: str, settings: dict = SETTINGS) -> list[str]:
+    return [sys.executable, "-m", "lamella", "run", "oscillating_bubble", *overrides(settings),
+            "--out", str(out), "--quiet", *extra]
 
 
 def start(out: Path, delay: str, *extra: str) -> subprocess.Popen:
@@ -161,9 +165,7 @@ def test_a_resume_removes_the_temporaries_a_killed_run_left(tmp_path):
 
 
 def cli(*args: str) -> int:
-    sets = [arg for key, value in SETTINGS.items()
-            for arg in ("--set", f"{key}={json.dumps(value)}")]
-    return main(["run", "oscillating_bubble", *sets, *args])
+    return main(["run", "oscillating_bubble", *overrides(SETTINGS), *args])
 
 
 def test_ctrl_c_before_the_first_frame_says_nothing_was_written(tmp_path, monkeypatch, capsys):
@@ -229,19 +231,17 @@ def test_ctrl_c_while_the_kernels_run(tmp_path):
     steps per frame): the signal lands in a kernel most of the time; it must wait for the step's
     end (before: SystemError from the kernel's dispatcher, exit 1, no checkpoint)."""
     heavier = {**SETTINGS, "geometry.spacing": 1.25e-3, "solver.max_dt": 2e-5}
-    sets = [arg for key, value in heavier.items()
-            for arg in ("--set", f"{key}={json.dumps(value)}")]
-    base = [sys.executable, "-m", "lamella", "run", "oscillating_bubble", *sets, "--quiet"]
-    subprocess.run([*base, "--out", str(tmp_path / "reference")], check=True)
+    subprocess.run(command(tmp_path / "reference", settings=heavier), check=True)
     out = tmp_path / "run"
-    process = subprocess.Popen([*base, "--out", str(out)], stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(command(out, settings=heavier), stderr=subprocess.PIPE,
+                               text=True)
     wait_for(out / "frames" / "frame_00001.vtp", process)
     time.sleep(0.15)
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=120)
     assert process.returncode == 130, err
     assert "Traceback" not in err and "SystemError" not in err, err
-    resumed = subprocess.run([*base, "--out", str(out), "--resume"], capture_output=True,
+    resumed = subprocess.run(command(out, "--resume", settings=heavier), capture_output=True,
                              text=True)
     assert resumed.returncode == 0, resumed.stderr
     assert_same_run(out, tmp_path / "reference")

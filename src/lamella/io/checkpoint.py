@@ -25,7 +25,7 @@ import numpy as np
 
 from lamella.droplets import DropletState
 from lamella.io.atomic import atomic_path
-from lamella.model import Model, wire_mask
+from lamella.model import Model
 from lamella.physics.gas import EnclosedGas
 from lamella.state import Clock, FilmState, SimState
 from lamella.workspace import Fields
@@ -193,9 +193,7 @@ def _integer(value: object) -> bool:
 
 def _check_meta(path: Path, meta: object) -> int:
     """The checked output frame number of ``meta``; CheckpointError for a missing or bad
-    entry."""
-    if not isinstance(meta, dict):
-        raise _bad(path, "its meta entry is not a JSON object")
+    entry (``meta`` is a JSON object)."""
     missing = [key for key in _META_KEYS if key not in meta]
     if missing:
         raise _bad(path, f"meta lacks {', '.join(missing)}")
@@ -292,15 +290,6 @@ def _state(path: Path, contents: dict[str, np.ndarray], meta: dict, model: Model
                   last_acceleration=float.fromhex(meta["last_acceleration"]))
     film = FilmState(**{name: contents[name] for name in _FILM_FIELDS},
                      rims=model.rims_at(clock.time), spacing=meta["spacing"])
-    wires = int(np.count_nonzero(wire_mask(film)))
-    if wires != model.wire_count:
-        raise CheckpointError(f"{path}: {wires} wire particles (RIM or FIXED); the scene has "
-                              f"{model.wire_count}")
-    for k in range(len(meta["gas"])):
-        particles = contents[f"gas{k}_particles"]
-        if particles.size and not 0 <= particles.min() <= particles.max() < film.count:
-            raise CheckpointError(f"{path}: gas{k}_particles: indices outside the "
-                                  f"{film.count} particles")
     droplets = DropletState(*(contents[f"droplet_{name}"] for name in _DROPLET_FIELDS))
     gases = [EnclosedGas(
         contents[f"gas{k}_particles"], float.fromhex(g["outside_pressure"]),
@@ -308,6 +297,9 @@ def _state(path: Path, contents: dict[str, np.ndarray], meta: dict, model: Model
         float.fromhex(g["pressure_excess"]), float.fromhex(g["volume"]),
         None if g["reference"] is None else np.array([float.fromhex(v) for v in g["reference"]]),
     ) for k, g in enumerate(meta["gas"])]
+    problem = model.misfit(film, gases, "the scene")
+    if problem is not None:
+        raise CheckpointError(f"{path}: {problem}")
     stored = {name[6:]: contents[name] for name in contents if name.startswith("field_")}
     fields = Fields(**stored) if stored else None
     rng = np.random.default_rng()
