@@ -105,7 +105,7 @@ def _load(path: Path) -> tuple[dict[str, np.ndarray], dict]:
 def _craft(path: Path, arrays: dict[str, np.ndarray], meta: dict) -> None:
     """Write ``arrays`` and ``meta`` as a checkpoint with a correct checksum."""
     text = json.dumps(meta, sort_keys=True)
-    digest = checkpoint._digest(arrays, text)
+    digest = checkpoint.checkpoint_digest(arrays, text)
     buffer = io.BytesIO()
     np.savez(buffer, meta=np.frombuffer(text.encode(), dtype=np.uint8),
              digest=np.frombuffer(digest.encode(), dtype=np.uint8), **arrays)

@@ -130,7 +130,7 @@ def _planted_python(folder: Path) -> Path:
     """A fake ``.venv-blender/bin/python`` (and a ``blender``) that leave a mark if run."""
     marker = folder / "RAN"
     script = f"#!/bin/sh\ntouch {marker}\nexit 1\n"
-    python = blender._venv_python(folder)
+    python = blender.venv_python(folder)
     python.parent.mkdir(parents=True)
     python.write_text(script)
     python.chmod(0o755)
@@ -163,7 +163,7 @@ def test_cycles_never_runs_a_program_from_the_working_or_run_folder(copy, tmp_pa
     assert not any(mark.exists() for mark in marks)
     # what is allowed: the .venv-blender beside the installed package, the variable, PATH
     shutil.copytree(here / ".venv-blender", package / ".venv-blender")
-    assert blender.find_blender(copy) == [str(blender._venv_python(package))]
+    assert blender.find_blender(copy) == [str(blender.venv_python(package))]
     monkeypatch.setenv(blender.ENV_VAR, str(here / "blender"))
     assert blender.find_blender(copy) == [str(here / "blender")]  # named explicitly
     monkeypatch.delenv(blender.ENV_VAR)

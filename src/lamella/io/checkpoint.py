@@ -30,8 +30,8 @@ from lamella.physics.gas import EnclosedGas
 from lamella.state import Clock, FilmState, SimState
 from lamella.workspace import Fields
 
-__all__ = ["CHECKPOINT_FORMAT", "CheckpointError", "jsonable", "load_checkpoint",
-           "save_checkpoint"]
+__all__ = ["CHECKPOINT_FORMAT", "CheckpointError", "checkpoint_digest", "jsonable",
+           "load_checkpoint", "save_checkpoint"]
 
 CHECKPOINT_FORMAT = 2
 """2: the fields are named as ``lamella.workspace.Fields`` names them (1: the first names)."""
@@ -66,7 +66,8 @@ def jsonable(value: Any) -> Any:
     return value
 
 
-def _digest(arrays: dict[str, np.ndarray], meta: str) -> str:
+def checkpoint_digest(arrays: dict[str, np.ndarray], meta: str) -> str:
+    """The SHA-256 (hex) a checkpoint stores of its ``meta`` text and arrays."""
     h = hashlib.sha256(meta.encode())
     for name in sorted(arrays):
         h.update(name.encode())
@@ -103,8 +104,9 @@ def save_checkpoint(path: Path, state: SimState, frame: int, scene_hash: str) ->
                 for g in state.gases],
     }), sort_keys=True)
     buffer = io.BytesIO()
+    digest = checkpoint_digest(arrays, meta).encode()
     np.savez(buffer, meta=np.frombuffer(meta.encode(), dtype=np.uint8),
-             digest=np.frombuffer(_digest(arrays, meta).encode(), dtype=np.uint8), **arrays)
+             digest=np.frombuffer(digest, dtype=np.uint8), **arrays)
     with atomic_path(path) as tmp:
         Path(tmp).write_bytes(buffer.getvalue())
 
@@ -145,7 +147,7 @@ def load_checkpoint(path: Path, model: Model, scene_hash: str,
     if not isinstance(meta, dict):
         raise CheckpointError(f"{path}: not a lamella checkpoint (its meta entry is a JSON "
                               f"{type(meta).__name__}, not an object)")
-    if _digest(contents, meta_text) != digest:
+    if checkpoint_digest(contents, meta_text) != digest:
         raise CheckpointError(f"{path}: checksum mismatch: the file is corrupted")
     if meta.get("format") != CHECKPOINT_FORMAT:
         raise CheckpointError(f"{path}: checkpoint format {meta.get('format')!r}; this lamella "

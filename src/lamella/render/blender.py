@@ -53,7 +53,8 @@ INSTALL_HINT = ("install Blender's Python module with `make blender-env` (bpy==5
                 "bpy, or put a `blender` (4.2 or later) on PATH")
 
 
-def _venv_python(root: Path) -> Path:
+def venv_python(root: Path) -> Path:
+    """The Python of the Blender environment ``.venv-blender`` under ``root``."""
     return root / ".venv-blender" / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
 
 
@@ -100,7 +101,7 @@ def find_blender(run_dir: str | os.PathLike[str] | None = None) -> list[str] | N
     if given and os.access(given, os.X_OK) and Path(given).is_file():
         return [str(Path(given).absolute())]
     forbidden = [] if run_dir is None else [Path(run_dir).resolve()]
-    python = _venv_python(_package_root())
+    python = venv_python(_package_root())
     if (python.is_file() and os.access(python, os.X_OK)
             and not any(python.resolve().is_relative_to(f) for f in forbidden)):
         return [str(python)]

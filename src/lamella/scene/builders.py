@@ -571,7 +571,7 @@ def build_model(scene: Scene, state: FilmState) -> Model:
 
 
 def _refuse(scene: Scene, lines: list[str]) -> None:
-    source = scene._source
+    source = scene.source
     raise SceneError("\n".join(f"{source}: {line}" if source else line for line in lines))
 
 

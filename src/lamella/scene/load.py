@@ -155,8 +155,7 @@ def validate(raw: Mapping, source: str) -> Scene:
     problems = scene_problems(scene)
     if problems:
         raise SceneError("\n".join(f"{source}: {line}" for line in problems))
-    scene._source = source
-    return scene
+    return scene.loaded_from(source)
 
 
 def load_scene(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None) -> Scene:

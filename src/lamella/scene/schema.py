@@ -392,6 +392,16 @@ class _SceneBase(Table):
 
     _source: str = PrivateAttr("")
 
+    @property
+    def source(self) -> str:
+        """The file the scene was loaded from ('' if it was not loaded from one)."""
+        return self._source
+
+    def loaded_from(self, source: str) -> _SceneBase:
+        """Record the file the scene was loaded from (for messages); returns the scene."""
+        self._source = source
+        return self
+
 
 _MODELS: dict[tuple, type[Table]] = {}
 
