@@ -2,7 +2,8 @@
 closed form on a flat film, switched on from a scene file, and tightening the time step.
 
 Closed forms on a flat film in z = 0 (PHYSICS.md names; thickness, tension, density SI):
-- Trouton: u = U sin(k x) x^ gives a = (4 mu / rho) d/dx(div u) = -(4 mu / rho) U k^2 sin(k x);
+- Trouton (the part the central viscosity leaves out): u = U sin(k x) x^ gives
+  a = (mu / rho) d/dx(div u) = -(mu / rho) U k^2 sin(k x);
 - thickness capillarity: h = h0 (1 + eps cos(k x)) gives
   a = (gamma / (2 rho)) d/dx(d^2 h / dx^2) = (gamma / (2 rho)) h0 eps k^3 sin(k x).
 """
@@ -54,7 +55,7 @@ def trouton_error(wavelength: float) -> float:
     acc = sim.model.term(TroutonViscosity).acceleration(sim.model, sim.sim_state, sim.workspace)
     inside = interior(sim.state)
     x = sim.state.positions[inside, 0]
-    expected = -4 * params.viscosity / params.density * speed * k**2 * np.sin(k * x)
+    expected = -params.viscosity / params.density * speed * k**2 * np.sin(k * x)
     assert np.abs(acc[inside, 1:]).max() < 1e-3 * np.abs(expected).max()
     return relative_error(acc[inside, 0], expected)
 
@@ -100,7 +101,7 @@ def test_optional_term_is_switched_on_from_a_scene_file(tmp_path, key, term, bou
     assert off.model.term(term) is None and isinstance(on.model.term(term), term)
     assert [type(t) for t in on.model.terms if not isinstance(t, term)] == \
         [type(t) for t in off.model.terms]
-    # its stability bound takes part (Trouton tightens the viscous bound by 4 mu / rho)
+    # its stability bound takes part (Trouton tightens the viscous bound by mu / rho)
     before, after = off.time_step_bounds(), on.time_step_bounds()
     assert after[bound] < before.get(bound, math.inf)
     for sim in (off, on):  # two steps: the film starts at rest, where Trouton is zero

@@ -1,12 +1,19 @@
-"""Viscosity: a = (mu / rho + nu_art) LB(v) in the momentum-conserving pair form
-(``physics.viscosity.mass_laplacian``); bound 'viscous': dx^2 / (4 nu)."""
+"""Viscosity: a = (mu / rho + nu_art) C(v), the sheet's Boussinesq-Scriven stress in the central
+pair form (``physics.viscosity.stress_divergence``): LB(u) + 2 grad(div u) in the continuum,
+zero for rigid motions, no linear or angular momentum moved. Bound 'viscous': dx^2 / (48 nu),
+the step for which the limiter makes the explicit term stable on any neighbourhood."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from lamella.parameters import parameter
-from lamella.physics.viscosity import mass_laplacian
+from lamella.physics.viscosity import (
+    VISCOUS_CEILING,
+    limits,
+    stress_divergence,
+    viscous_time_step,
+)
 from lamella.terms.base import Term
 
 __all__ = ["Viscosity"]
@@ -31,8 +38,10 @@ class Viscosity(Term):
         nu = self.kinematic_viscosity(model)
         if nu <= 0.0:
             return None
-        return nu * mass_laplacian(ws.surface, ws.thickness, ws.areas, state.film.velocities)
+        limit = limits(ws.surface, ws.thickness, ws.areas, VISCOUS_CEILING / model.spacing**2)
+        return nu * stress_divergence(ws.surface, ws.thickness, ws.areas,
+                                      state.film.velocities, limit)
 
     def dt_bounds(self, model, state, ws):
         nu = self.kinematic_viscosity(model)
-        return {"viscous": model.spacing**2 / (4.0 * nu)} if nu > 0.0 else {}
+        return {"viscous": viscous_time_step(nu, model.spacing)} if nu > 0.0 else {}

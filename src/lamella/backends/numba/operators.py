@@ -19,9 +19,10 @@ from lamella.backends.numba.geometry import (
     cholesky_solve,
     fit_matrix,
 )
-from lamella.backends.numba.pairs import gradient_factor, tangent_offset
+from lamella.backends.numba.pairs import gradient_factor, offset, tangent_offset
 
-__all__ = ["BROOKSHAW", "CORRECTED", "DIFFERENCE", "FIT", "PAPER", "SYMMETRIC", "divergence",
+__all__ = ["BROOKSHAW", "CORRECTED", "DIFFERENCE", "FIT", "PAPER", "SYMMETRIC", "central_exchange",
+           "divergence", "exchange_rate",
            "gradient", "laplacian", "pair_exchange", "pair_weights"]
 
 DIFFERENCE, CORRECTED, SYMMETRIC, FIT, BROOKSHAW, PAPER = range(6)
@@ -256,4 +257,51 @@ def pair_exchange(offsets, indices, weights_ij, areas, weights, values):
             w = areas[i] * areas[j] * 0.5 * (weights[i] + weights[j]) * weights_ij[k]
             for c in range(m):
                 out[i, c] += w * (values[j, c] - values[i, c])
+    return out
+
+
+@njit(cache=True, parallel=True)
+def exchange_rate(offsets, indices, weights_ij, areas, weights):
+    """D_i = sum_j A_j g_ij S_ij / g_i, 1/m^2: the diagonal of the pair Laplacian
+    ``pair_exchange / (g A)`` at particle i (its Gershgorin radius). ``weights_ij`` S_ij,
+    ``areas`` A (m^2), ``weights`` g as in ``pair_exchange``."""
+    n = areas.shape[0]
+    out = np.zeros(n)
+    for i in prange(n):
+        total = 0.0
+        for k in range(offsets[i], offsets[i + 1]):
+            j = indices[k]
+            total += areas[j] * 0.5 * (weights[i] + weights[j]) * weights_ij[k]
+        out[i] = total / weights[i] if weights[i] > 0.0 else 0.0
+    return out
+
+
+@njit(cache=True, parallel=True)
+def central_exchange(offsets, indices, positions, weights_ij, areas, weights, limits, values):
+    """Central pair exchange sum_j A_i A_j g_ij S_ij l_ij ((f_j - f_i) . e_ij) e_ij, (N, 3).
+
+    e_ij = (x_j - x_i) / |x_j - x_i| is the unit offset in 3-D, l_ij = min(l_i, l_j) with the
+    per-particle ``limits`` l (1 where nothing is limited), the rest as in ``pair_exchange``.
+    Each pair's contribution lies along e_ij and is equal and opposite for i and j, so over
+    symmetric neighbour lists it moves no linear and no angular momentum, and it vanishes for
+    every rigid motion f = U + omega x x. ``values`` (N, 3); units those of f times m^2 (times g).
+    """
+    n = values.shape[0]
+    out = np.zeros((n, 3))
+    for i in prange(n):
+        for k in range(offsets[i], offsets[i + 1]):
+            j = indices[k]
+            if j == i:
+                continue
+            ex, ey, ez = offset(positions, j, positions, i)
+            r2 = ex * ex + ey * ey + ez * ez
+            if r2 <= 0.0:
+                continue
+            w = (areas[i] * areas[j] * 0.5 * (weights[i] + weights[j]) * weights_ij[k]
+                 * min(limits[i], limits[j]))
+            s = w * ((values[j, 0] - values[i, 0]) * ex + (values[j, 1] - values[i, 1]) * ey
+                     + (values[j, 2] - values[i, 2]) * ez) / r2
+            out[i, 0] += s * ex
+            out[i, 1] += s * ey
+            out[i, 2] += s * ez
     return out
