@@ -38,6 +38,7 @@ from lamella.errors import SimulationError
 from lamella.model import Boundaries, Model, Wire
 from lamella.params import FilmParameters
 from lamella.physics import gas as gas_model
+from lamella.physics.surfactant import free_energy
 from lamella.physics.thickness import match_volume
 from lamella.stages.forces import forces
 from lamella.stages.gas import gas_pressure
@@ -402,12 +403,22 @@ class Simulation:
 
         ``liquid_volume`` and ``surfactant_amount`` are the film's, ``droplet_volume`` and
         ``droplet_surfactant_amount`` the droplets'; ``momentum`` and ``kinetic_energy`` are of
-        film and droplets together."""
+        film and droplets together. Energies in J: ``air_kinetic_energy`` of the air's added
+        mass on normal motion, ``surface_energy`` sum_i 2 A_i f(Gamma_i) (``physics.surfactant.
+        free_energy``), ``gas_energy`` (``EnclosedGas.energy``, up to a constant), and
+        ``energy`` their sum with ``kinetic_energy``."""
         film, ws, p, drops = self.state, self._workspace, self.params, self.droplets
         speed = np.sqrt((film.velocities**2).sum(axis=1))
         mass = p.density * film.volumes
         drop_mass = p.density * drops.volumes
         drop_speed = np.sqrt((drops.velocities**2).sum(axis=1))
+        kinetic = float(0.5 * np.sum(mass * speed**2) + 0.5 * np.sum(drop_mass * drop_speed**2))
+        normal = np.einsum("ij,ij->i", film.velocities, ws.normals)
+        air = float(0.5 * p.air_added_mass * np.sum(ws.areas * normal**2))
+        surface = float(2.0 * ws.areas @ free_energy(
+            ws.concentration, p.equation_of_state, p.tension_clean, p.temperature,
+            p.saturation_concentration))
+        gas = float(sum(g.energy() for g in self.gas))
         return {
             "time": self.time,
             "steps": self.steps,
@@ -419,8 +430,11 @@ class Simulation:
             "droplet_count": drops.count,
             "droplet_volume": float(drops.volumes.sum()),
             "droplet_surfactant_amount": float(drops.surfactant_amount.sum()),
-            "kinetic_energy": float(0.5 * np.sum(mass * speed**2)
-                                    + 0.5 * np.sum(drop_mass * drop_speed**2)),
+            "kinetic_energy": kinetic,
+            "air_kinetic_energy": air,
+            "surface_energy": surface,
+            "gas_energy": gas,
+            "energy": kinetic + air + surface + gas,
             "momentum": (mass[:, None] * film.velocities).sum(axis=0)
             + (drop_mass[:, None] * drops.velocities).sum(axis=0),
             "max_speed": float(speed.max()),
@@ -456,6 +470,6 @@ def _initial_gases(enclosed, film: FilmState, ws: Workspace, outside_pressure: f
         laplace = float(np.sum(2.0 * ws.surface_tension[idx] * ws.mean_curvature[idx]
                                * ws.areas[idx]) / np.sum(ws.areas[idx]))
         gases.append(gas_model.EnclosedGas.at_equilibrium(
-            idx, film.positions, ws.normals, ws.areas, laplace, outside_pressure,
-            adiabatic_index, reference))
+            idx, film.positions, ws.normals, ws.areas, ws.mean_curvature,
+            ws.surface.support_radius, laplace, outside_pressure, adiabatic_index, reference))
     return gases

@@ -69,9 +69,10 @@ def test_changed_particle_count_gases_and_droplets_round_trip(tmp_path):
     sim.advance(2e-4)
     initial = sim.state.count
     gas = sim.gas[0]
-    changed(sim, 40, lambda n: [dataclasses.replace(gas, particles=np.arange(n)),
-                                dataclasses.replace(gas, particles=np.arange(0, n, 2),
-                                                    volume=1e-9)], droplets(7))
+    changed(sim, 40, lambda n: [
+        dataclasses.replace(gas, particles=np.arange(n), triangles=None),
+        dataclasses.replace(gas, particles=np.arange(0, n, 2), triangles=None, volume=1e-9)],
+        droplets(7))
     n = sim.state.count
     assert n < initial
     sim.events["film_to_droplet"] = 7
@@ -119,7 +120,8 @@ def test_wires_keep_moving_after_loading_a_changed_film(tmp_path):
 def test_snapshot_restores_a_changed_film_and_its_droplets():
     sim = build_simulation(load_scene("oscillating_bubble", BUBBLE))
     gas = sim.gas[0]
-    changed(sim, 30, lambda n: [dataclasses.replace(gas, particles=np.arange(n))], droplets(4))
+    changed(sim, 30, lambda n: [dataclasses.replace(gas, particles=np.arange(n), triangles=None)],
+            droplets(4))
     snap = sim.snapshot()
     saved = build_simulation(load_scene("oscillating_bubble", BUBBLE))
     saved.restore(sim.snapshot())

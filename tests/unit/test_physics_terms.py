@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from lamella import PointSurface, sample
+from lamella import PointSurface, Simulation, sample
 from lamella.physics.air import AIR_DENSITY, bubble_added_mass, flat_film_added_mass
-from lamella.physics.gas import EnclosedGas, gas_volume
+from lamella.physics.gas import EnclosedGas, gas_volume, mesh_volume
 from lamella.physics.surfactant import (
     EquationOfState,
     elasticity,
@@ -108,18 +108,64 @@ def test_gas_volume_of_a_sampled_sphere():
 
 @pytest.mark.parametrize("k", [1.0, 1.4])
 def test_at_equilibrium(k):
-    state = sample.sphere(0.01, 2e-3)
+    radius, spacing = 0.01, 2e-3
+    state = sample.sphere(radius, spacing)
     areas = state.volumes / state.thickness
     idx = np.arange(state.count)
+    curvature = np.full(state.count, 2.0 / radius)
     q = 12.0
-    gas = EnclosedGas.at_equilibrium(idx, state.positions, state.normals, areas, q, P_OUT, k)
-    volume = gas_volume(state.positions, state.normals, areas)
+    gas = EnclosedGas.at_equilibrium(idx, state.positions, state.normals, areas, curvature,
+                                     3 * spacing, q, P_OUT, k)
+    assert gas.triangles is not None and gas.volume_offset == 0.0
+    volume = mesh_volume(state.positions, curvature, gas.triangles)
     assert gas.volume == pytest.approx(volume, rel=1e-14)
+    assert volume == pytest.approx(4.0 / 3.0 * math.pi * radius**3, rel=1e-3)
     assert gas.pressure_excess == q
     assert gas.constant == pytest.approx((P_OUT + q) * volume**k, rel=1e-14)
     assert gas.adiabatic_index == k and gas.outside_pressure == P_OUT
     with pytest.raises(ValueError, match=r"^particles:"):  # inward normals: negative volume
-        EnclosedGas.at_equilibrium(idx, state.positions, -state.normals, areas, q, P_OUT, k)
+        EnclosedGas.at_equilibrium(idx, state.positions, -state.normals, areas, -curvature,
+                                   3 * spacing, q, P_OUT, k)
+
+
+@pytest.mark.parametrize("ratio", [15, 25])
+def test_mesh_volume_follows_the_geometry_not_the_arrangement(ratio):
+    """The gas volume of a sphere from its mesh and caps: within 1e-5 of 4/3 pi R^3 and moving
+    by less than 1e-4 between a lattice and a 0.2 dx jitter, where the SPH quadrature with the
+    particles' areas moves by more than 1e-3 (issue #12, item 3)."""
+    radius = 0.012
+    exact = 4.0 / 3.0 * math.pi * radius**3
+    mesh, sph = [], []
+    for jitter in (0.0, 0.2):
+        sim = Simulation(sample.sphere(radius, radius / ratio, seed=2, jitter=jitter))
+        ws = sim.workspace
+        gas = EnclosedGas(np.arange(sim.state.count)).measure(
+            sim.state.positions, ws.normals, ws.areas, ws.mean_curvature, sim.support_radius,
+            remesh=True)
+        mesh.append(gas.volume / exact - 1.0)
+        sph.append(gas_volume(sim.state.positions, ws.normals, ws.areas) / exact - 1.0)
+    print(f"\nR/dx = {ratio}: V / (4/3 pi R^3) - 1, lattice and 0.2 dx jitter: mesh "
+          f"{mesh[0]:+.2e}, {mesh[1]:+.2e}; SPH areas {sph[0]:+.2e}, {sph[1]:+.2e}")
+    assert max(abs(m) for m in mesh) < 1e-5 * (1 if ratio == 25 else 5)
+    assert abs(mesh[1] - mesh[0]) < 1e-4
+    assert abs(sph[1] - sph[0]) > 1e-3
+
+
+def test_remeshing_keeps_the_volume_continuous():
+    sim = Simulation(sample.sphere(0.01, 0.01 / 15, seed=1, jitter=0.1))
+    ws = sim.workspace
+    args = (ws.normals, ws.areas, ws.mean_curvature, sim.support_radius)
+    gas = EnclosedGas(np.arange(sim.state.count)).measure(sim.state.positions, *args, True)
+    moved = sim.state.positions.copy()
+    rng = np.random.default_rng(0)
+    tangent = rng.normal(scale=0.3 * sim.spacing, size=moved.shape)
+    moved += tangent - np.einsum("ij,ij->i", tangent, ws.normals)[:, None] * ws.normals
+    moved *= (0.01 / np.linalg.norm(moved, axis=1))[:, None]  # back onto the sphere
+    kept = gas.measure(moved, *args, remesh=False)
+    fresh = kept.measure(moved, *args, remesh=True)
+    assert fresh.volume == pytest.approx(kept.volume, rel=1e-14)
+    assert not np.array_equal(fresh.triangles, kept.triangles)
+    assert fresh.volume_offset != 0.0
 
 
 V0 = 4.0 / 3.0 * math.pi * 0.01**3  # m^3

@@ -8,6 +8,7 @@ import pytest
 
 from lamella import ParticleFlag, PointSurface, sample
 from lamella.params import FilmParameters
+from lamella.physics.gas import mesh_volume
 from lamella.physics.surfactant import with_concentration
 from lamella.solver import Boundaries, Simulation, SimulationError
 from lamella.terms import Hyperviscosity, default_terms
@@ -64,11 +65,11 @@ def test_enclosed_all_holds_the_laplace_pressure():
     bubble = sample.sphere(0.01, 2e-3)
     sim = Simulation(bubble, enclosed="all", outside_pressure=9e4, adiabatic_index=1.4)
     (gas,) = sim.gas
-    # the gas sees the dynamics' areas V / h (h measured) and the surface's normals
+    # the gas sees the volume of the film's mesh with its curved caps (physics.gas)
     surface = PointSurface(bubble, 3.0 * bubble.nominal_spacing)
     areas = surface.areas
-    centred = bubble.positions - bubble.positions.mean(axis=0)
-    volume = np.einsum("ij,ij->i", centred, surface.normals) @ areas / 3.0
+    volume = mesh_volume(bubble.positions, surface.mean_curvature(), gas.triangles)
+    assert volume == pytest.approx(4 / 3 * np.pi * 0.01**3, rel=2e-3)  # R/dx = 5 only
     laplace = np.sum(2.0 * 0.04 * surface.mean_curvature() * areas) / areas.sum()
     assert gas.volume == pytest.approx(volume, rel=1e-12)
     assert gas.pressure_excess == pytest.approx(laplace, rel=1e-12)

@@ -1,11 +1,11 @@
 """Checkpoints: a ``SimState`` to an ``.npz`` file and back, bit for bit.
 
-The file holds the film's arrays, the droplets', each gas's particle indices, the stored derived
-fields (``SimState.fields`` says why they are stored), and one JSON ``meta`` entry with the clock
-(floats as hex, so that they round-trip exactly), the event counts, the random stream's state and
-the gases' scalars, plus a SHA-256 digest of all of it that ``load_checkpoint`` verifies. Files
-are written to a temporary name and renamed (``io.atomic``). ``allow_pickle`` is off: loading a
-checkpoint runs no code from it.
+The file holds the film's arrays, the droplets', each gas's particle indices and mesh (format 3),
+the stored derived fields (``SimState.fields`` says why they are stored), and one JSON ``meta``
+entry with the clock (floats as hex, so that they round-trip exactly), the event counts, the
+random stream's state and the gases' scalars, plus a SHA-256 digest of all of it that
+``load_checkpoint`` verifies. Files are written to a temporary name and renamed
+(``io.atomic``). ``allow_pickle`` is off: loading a checkpoint runs no code from it.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from lamella.workspace import Fields
 __all__ = ["CHECKPOINT_FORMAT", "CheckpointError", "checkpoint_digest", "jsonable",
            "load_checkpoint", "save_checkpoint"]
 
-CHECKPOINT_FORMAT = 2
+CHECKPOINT_FORMAT = 3
 """2: the fields are named as ``lamella.workspace.Fields`` names them (1: the first names)."""
 _FILM_FIELDS = ("positions", "velocities", "normals", "tangent1", "volumes", "thickness",
                 "surfactant_amount", "flags")
@@ -43,7 +43,7 @@ MAX_FRAME = 10**8
 _META_KEYS = ("format", "lamella", "scene_hash", "frame", "time", "steps", "dt", "dt_bound",
               "last_acceleration", "events", "spacing", "film_gone", "random_state", "gas")
 _GAS_KEYS = ("outside_pressure", "constant", "adiabatic_index", "pressure_excess", "volume",
-             "reference")
+             "volume_offset", "reference")
 _NAME = re.compile(r"checkpoint_(\d+)\.npz")
 
 
@@ -88,6 +88,8 @@ def save_checkpoint(path: Path, state: SimState, frame: int, scene_hash: str) ->
     arrays.update({f"droplet_{name}": getattr(state.droplets, name) for name in _DROPLET_FIELDS})
     for k, gas in enumerate(state.gases):
         arrays[f"gas{k}_particles"] = gas.particles
+        arrays[f"gas{k}_triangles"] = (np.full((0, 3), -1, dtype=np.int64)
+                                       if gas.triangles is None else gas.triangles)
     if state.fields is not None:
         arrays.update({f"field_{name}": value for name, value in state.fields.arrays().items()})
     clock = state.clock
@@ -100,6 +102,7 @@ def save_checkpoint(path: Path, state: SimState, frame: int, scene_hash: str) ->
         "gas": [{"outside_pressure": g.outside_pressure.hex(), "constant": g.constant.hex(),
                  "adiabatic_index": g.adiabatic_index.hex(),
                  "pressure_excess": g.pressure_excess.hex(), "volume": g.volume.hex(),
+                 "volume_offset": g.volume_offset.hex(),
                  "reference": None if g.reference is None else [v.hex() for v in g.reference]}
                 for g in state.gases],
     }), sort_keys=True)
@@ -246,11 +249,13 @@ def _check_arrays(path: Path, contents: dict[str, np.ndarray], meta: dict) -> No
     """CheckpointError unless ``contents`` holds exactly the arrays of a checkpoint, each of
     its dtype and shape, the floats finite."""
     vectors = ("positions", "velocities", "normals", "tangent1", "droplet_positions",
-               "droplet_velocities", "field_inward")
+               "droplet_velocities", "field_inward",
+               *(f"gas{k}_triangles" for k in range(len(meta["gas"]))))
     expected: dict[str, tuple[str, str]] = {  # name -> (dtype, rows: N film, M droplets, K any)
         **{name: ("<u4" if name == "flags" else "<f8", "N") for name in _FILM_FIELDS},
         **{f"droplet_{name}": ("<f8", "M") for name in _DROPLET_FIELDS},
         **{f"gas{k}_particles": ("int", "K") for k in range(len(meta["gas"]))},
+        **{f"gas{k}_triangles": ("int", "K") for k in range(len(meta["gas"]))},
     }
     if any(name.startswith("field_") for name in contents):  # stored fields: all or none
         expected.update({f"field_{f.name}": ("|b1" if f.name == "defects" else "<f8", "N")
@@ -298,6 +303,8 @@ def _state(path: Path, contents: dict[str, np.ndarray], meta: dict, model: Model
         float.fromhex(g["constant"]), float.fromhex(g["adiabatic_index"]),
         float.fromhex(g["pressure_excess"]), float.fromhex(g["volume"]),
         None if g["reference"] is None else np.array([float.fromhex(v) for v in g["reference"]]),
+        contents[f"gas{k}_triangles"] if contents[f"gas{k}_triangles"].size else None,
+        float.fromhex(g["volume_offset"]),
     ) for k, g in enumerate(meta["gas"])]
     problem = model.misfit(film, gases, "the scene")
     if problem is not None:

@@ -30,8 +30,8 @@ import numpy as np
 
 from lamella.operators import pair_exchange
 
-__all__ = ["GAS_CONSTANT", "EquationOfState", "diffusion_rate", "elasticity", "surface_tension",
-           "with_concentration"]
+__all__ = ["GAS_CONSTANT", "EquationOfState", "diffusion_rate", "elasticity", "free_energy",
+           "surface_tension", "with_concentration"]
 
 GAS_CONSTANT = 8.314462618  # J/(mol K)
 
@@ -58,6 +58,25 @@ def surface_tension(concentration: np.ndarray, eos: EquationOfState, tension_cle
     if eos is EquationOfState.LINEAR:
         return tension_clean - rt * concentration
     return tension_clean + rt * saturation * np.log1p(-concentration / saturation)
+
+
+def free_energy(concentration: np.ndarray, eos: EquationOfState, tension_clean: float,
+                temperature: float, saturation: float) -> np.ndarray:
+    """f(Gamma), the free energy per area of one interface with its surfactant, J/m^2: the
+    function with f - Gamma f' = gamma(Gamma) (``surface_tension``; arguments alike), so that
+    the film's interfacial energy is sum_i 2 A_i f(Gamma_i) at fixed amounts s_i = Gamma_i A_i.
+    Defined up to a term c Gamma, whose sum over the film, 2 c sum_i s_i, is conserved.
+    Linear: gamma0 + R T Gamma (ln Gamma - 1); Langmuir: gamma0 + R T (Gamma ln Gamma +
+    (Gamma_inf - Gamma) ln(Gamma_inf - Gamma) - Gamma_inf ln Gamma_inf)."""
+    rt = GAS_CONSTANT * temperature
+    g = np.asarray(concentration, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g_log_g = np.where(g > 0.0, g * np.log(np.where(g > 0.0, g, 1.0)), 0.0)
+        if eos is EquationOfState.LINEAR:
+            return tension_clean + rt * (g_log_g - g)
+        rest = saturation - g
+        rest_log = np.where(rest > 0.0, rest * np.log(np.where(rest > 0.0, rest, 1.0)), 0.0)
+    return tension_clean + rt * (g_log_g + rest_log - saturation * math.log(saturation))
 
 
 def elasticity(concentration: np.ndarray, eos: EquationOfState, temperature: float,

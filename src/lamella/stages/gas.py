@@ -3,12 +3,10 @@ normal push q / (rho h + m_air)."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from lamella.backends.numba.integrate import normal_component
-from lamella.physics.gas import EnclosedGas, gas_volume
+from lamella.physics.gas import REMESH_STEPS, EnclosedGas
 from lamella.state import SimState
 from lamella.workspace import Workspace
 
@@ -23,15 +21,16 @@ def gas_pressure(state: SimState, ws: Workspace, normal: np.ndarray, inertia: np
     film, normals, free = state.film, ws.normals, ws.free
     normal = normal.copy()
     gases = []
+    remesh = state.clock.steps % REMESH_STEPS == 0
     for gas in state.gases:
         idx = gas.particles
         areas = ws.areas[idx]
         vn = normal_component(film.velocities[idx], normals[idx]) + dt * normal[idx]
-        volume = gas_volume(film.positions[idx], normals[idx], areas, gas.reference)
+        gas = gas.measure(film.positions, normals, ws.areas, ws.mean_curvature,
+                          ws.surface.support_radius, remesh)
         mass = inertia[idx] * areas
-        predicted = volume + dt * float(areas @ vn)
+        predicted = gas.volume + dt * float(areas @ vn)
         compliance = dt * dt * float(np.sum((areas * areas / mass)[free[idx]]))
-        gas = dataclasses.replace(gas, volume=volume)
         gas.pressure_excess = gas.solve(predicted, compliance)
         normal[idx] += gas.pressure_excess / inertia[idx]
         gases.append(gas)

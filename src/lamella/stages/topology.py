@@ -146,14 +146,15 @@ def remap_gases(gases: list[EnclosedGas], origin: np.ndarray, old_count: int,
                 events: dict[str, int]) -> list[EnclosedGas]:
     """The gases with their particle indices renumbered: new particle k belongs to a gas when
     the old particle it comes from (``origin[k]``) did. A gas left with fewer than 4 particles
-    is released (counted in ``events``)."""
+    is released (counted in ``events``). Their meshes are dropped: the next gas stage meshes
+    them anew, keeping the volume continuous."""
     remapped = []
     for gas in gases:
         member = np.zeros(old_count, dtype=bool)
         member[gas.particles] = True
         idx = np.flatnonzero(member[origin])
         if idx.size >= 4:
-            remapped.append(dataclasses.replace(gas, particles=idx))
+            remapped.append(dataclasses.replace(gas, particles=idx, triangles=None))
         else:
             events["gas_released"] += 1
     return remapped
