@@ -113,20 +113,31 @@ class PointSurface:
                 self.tangent1, self.tangent2)
 
     def thickness(self, *, compensated: bool | None = None) -> np.ndarray:
-        """Film thickness from the particle distribution, h_i = sum_j V_j W(|P_i x_ij|), m.
+        """Film thickness from the particle distribution, m: h_i = V_i sigma_i with the number
+        density sigma_i = sum_j W(|P_i x_ij|) (self included; 1/m^2), the multiphase-SPH form
+        (Hu and Adams 2006). With equal volumes it is sum_j V_j W(|P_i x_ij|), the paper's; with
+        unequal ones (a film twice as thick above as below, merged particles) each particle keeps
+        its own thickness instead of one smoothed across the step, so its area V_i / h_i =
+        1 / sigma_i, its concentration and its tension are not falsified in a band along the
+        step (issue #12, item 7).
 
-        ``compensated`` (default: the surface's ``rim_compensation``) adds the rims' mirror ghosts.
+        ``compensated`` (default: the surface's ``rim_compensation``) adds the rims' mirror ghosts
+        (each counts as its volume over its particle's).
         """
         if compensated is None:
             compensated = self.rim_compensation
         return self._thickness_compensated if compensated else self._thickness_raw
 
     @cached_property
-    def _thickness_raw(self) -> np.ndarray:
+    def _number_density(self) -> np.ndarray:
         state = self.state
         return projected_density(self.neighbors.offsets, self.neighbors.indices,
-                                 state.positions, state.volumes, state.positions, self.normals,
-                                 self.support_radius, self.kernel.code)
+                                 state.positions, np.ones(state.count), state.positions,
+                                 self.normals, self.support_radius, self.kernel.code)
+
+    @cached_property
+    def _thickness_raw(self) -> np.ndarray:
+        return self.state.volumes * self._number_density
 
     @cached_property
     def ghosts(self) -> Ghosts | None:
@@ -167,8 +178,14 @@ class PointSurface:
 
     @cached_property
     def _thickness_compensated(self) -> np.ndarray:
-        return self.source_sum(projected_density, (), self.state.positions, self.normals,
-                               self.support_radius, self.kernel.code)
+        state, ghosts = self.state, self.ghosts
+        density = self._number_density
+        if ghosts is not None:
+            density = density + projected_density(
+                ghosts.neighbors.offsets, ghosts.neighbors.indices, ghosts.positions,
+                ghosts.volumes / state.volumes[ghosts.sources], state.positions, self.normals,
+                self.support_radius, self.kernel.code)
+        return state.volumes * density
 
     @cached_property
     def areas(self) -> np.ndarray:

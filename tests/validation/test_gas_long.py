@@ -17,7 +17,7 @@ RADIUS, STEPS = 0.008, 10_000  # m
 
 
 def test_ringing_bubble_with_air_holds_its_gas_pressure():
-    state = soap_bubble(radius=RADIUS, spacing=RADIUS / 12)
+    state = soap_bubble(radius=RADIUS, spacing=RADIUS / 10)
     z = state.positions[:, 2] / RADIUS
     state.positions *= (1 + 0.02 * 0.5 * (3 * z * z - 1))[:, None]  # 2 % l = 2 displacement
     params = PARAMS.replace(air_added_mass=bubble_added_mass(RADIUS))

@@ -72,9 +72,10 @@ class Marangoni(Term):
         thickness, kind = ws.thickness, p.kernel.code
         tension = ws.surface_tension
         pressure = 2.0 * (tension.max() - tension) + self.background_pressure
-        acc = surface.source_sum(pair_pressure_acceleration, (thickness, pressure),
-                                 film.positions, surface.tangent1, surface.tangent2, thickness,
-                                 pressure, p.density, surface.support_radius, kind)
+        acc = surface.source_sum(pair_pressure_acceleration, (thickness, pressure, film.volumes),
+                                 film.positions, surface.tangent1, surface.tangent2,
+                                 film.volumes, thickness, pressure, p.density,
+                                 surface.support_radius, kind)
         acc += free_edge_acceleration(model, state, ws, pressure)
         return acc
 
@@ -104,8 +105,9 @@ def free_edge_acceleration(model, state, ws, pressure: np.ndarray) -> np.ndarray
     push = np.zeros((film.count, 3))
     push[rows] = pressure[rows, None] * pair_pressure_acceleration(
         offsets, indices, film.positions, film.volumes, thickness, np.ones(film.count),
-        film.positions[rows], surface.tangent1[rows], surface.tangent2[rows], thickness[rows],
-        np.ones(rows.size), p.density, surface.support_radius, p.kernel.code)
+        film.volumes, film.positions[rows], surface.tangent1[rows], surface.tangent2[rows],
+        film.volumes[rows], thickness[rows], np.ones(rows.size), p.density,
+        surface.support_radius, p.kernel.code)
     acc += edge_traction(weight, ws.inward, push, ws.surface_tension, thickness, ws.areas,
                          p.density, conserve=not ws.wire.any())
     alpha = model.topology.shock_viscosity
