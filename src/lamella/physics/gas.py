@@ -115,10 +115,9 @@ class EnclosedGas:
             if self.triangles.ndim != 2 or self.triangles.shape[1] != 3 or (
                     self.triangles.size and (self.triangles.min() < 0 or
                                              self.triangles.max() >= self.particles.size)):
-                raise ValueError(f"triangles: shape {self.triangles.shape}, indices up to "
-                                 f"{self.triangles.max()}; allowed: (T, 3) indices in [0, "
-                                 f"{self.particles.size}) (give triangles=None with new "
-                                 "particles: the gas meshes them)")
+                raise ValueError(f"triangles: shape {self.triangles.shape}; allowed: (T, 3) "
+                                 f"indices in [0, {self.particles.size}) (give triangles=None "
+                                 "with new particles: the gas meshes them)")
         if self.particles.ndim != 1 or self.particles.size < 4:
             raise ValueError(f"particles: {self.particles.size} given; allowed: >= 4 indices")
         self.outside_pressure = positive("outside_pressure", self.outside_pressure, "Pa")
