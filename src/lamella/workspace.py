@@ -17,9 +17,11 @@ Two areas exist, on purpose:
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from functools import cached_property
 
 import numpy as np
 
+from lamella.physics import viscosity
 from lamella.surface import PointSurface
 
 __all__ = ["Fields", "Workspace"]
@@ -73,6 +75,12 @@ class Workspace(Fields):
     def of(cls, surface: PointSurface, fields: Fields, wire: np.ndarray) -> Workspace:
         """The workspace of ``surface`` with the per-particle ``fields``."""
         return cls(surface=surface, wire=wire, **fields.arrays())
+
+    @cached_property
+    def central_rate(self) -> np.ndarray:
+        """D_i of the central viscous operator (``physics.viscosity.central_rate``), 1/m^2,
+        computed once per step for the viscosity's and the regulariser's limiters."""
+        return viscosity.central_rate(self.surface, self.thickness, self.areas)
 
     @property
     def fields(self) -> Fields:

@@ -142,12 +142,12 @@ def test_limiter_bounds_every_step_on_ragged_neighbourhoods(seed):
     areas = ws.areas / dx**2
     eps = Hyperviscosity().factor
     alpha = eps * viscosity.HYPERVISCOUS_SCALE * (dx / math.pi) ** 4
-    free = viscosity.limits(ws.surface, ws.thickness, ws.areas, math.inf)
+    free = viscosity.limits(ws.central_rate, math.inf)
     raw = operator_radius(sim, free)
-    limited = operator_radius(sim, viscosity.limits(ws.surface, ws.thickness, ws.areas,
+    limited = operator_radius(sim, viscosity.limits(ws.central_rate,
                                                     1 / (2 * math.sqrt(alpha))))
     ceiling = viscosity.VISCOUS_CEILING / dx**2
-    viscous = operator_radius(sim, viscosity.limits(ws.surface, ws.thickness, ws.areas,
+    viscous = operator_radius(sim, viscosity.limits(ws.central_rate,
                                                     ceiling))
     dt_nu = viscosity.viscous_time_step(1.0, dx)  # the viscous bound times nu, m^2
     print(f"\nragged film {seed}: N = {sim.state.count}, neighbours {counts.min()}-"
@@ -163,5 +163,5 @@ def test_limiter_bounds_every_step_on_ragged_neighbourhoods(seed):
     wire = rng.random(sim.state.count) < 0.05
     v[wire] = 0.0
     after = v - viscosity.hyperviscous_change(ws.surface, ws.thickness, ws.areas, v, eps, dx,
-                                              wire)
+                                              wire, ws.central_rate)
     assert kinetic(sim, after) <= kinetic(sim, v)

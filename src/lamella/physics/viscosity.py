@@ -42,7 +42,8 @@ import numpy as np
 from lamella.backends.numba.operators import central_exchange, exchange_rate
 from lamella.surface import PointSurface
 
-__all__ = ["HYPERVISCOUS_SCALE", "VISCOUS_CEILING", "hyperviscous_change", "limits",
+__all__ = ["HYPERVISCOUS_SCALE", "VISCOUS_CEILING", "central_rate", "hyperviscous_change",
+           "limits",
            "stress_divergence",
            "trouton_acceleration", "viscous_time_step"]
 
@@ -51,14 +52,18 @@ HYPERVISCOUS_SCALE = 1.0 / 9.0  # alpha = eps (dx / pi)^4 / 9: C^2 -> 9 k^4 on c
 VISCOUS_CEILING = 24.0  # D_max dx^2 of the viscous term; the lattice has D_i dx^2 <= 11.8
 
 
-def limits(surface: PointSurface, thickness: np.ndarray, areas: np.ndarray,
-           ceiling: float) -> np.ndarray:
-    """The limiter l_i = min(1, D_max / D_i) (N,) that caps every particle's D_i at
-    ``ceiling`` D_max (1/m^2). ``thickness`` (m) and ``areas`` (m^2) are the particles' h and
-    A."""
+def central_rate(surface: PointSurface, thickness: np.ndarray, areas: np.ndarray) -> np.ndarray:
+    """D_i = 4 sum_j A_j hbar_ij S_ij / h_i (N,), 1/m^2: the diagonal of C at each particle,
+    which bounds its spectral radius (module docstring). ``thickness`` (m) and ``areas`` (m^2)
+    are the particles' h and A. ``Workspace.central_rate`` holds it once per step."""
     nb = surface.neighbors
-    rate = CENTRAL_FACTOR * exchange_rate(nb.offsets, nb.indices, surface.pair_weights, areas,
+    return CENTRAL_FACTOR * exchange_rate(nb.offsets, nb.indices, surface.pair_weights, areas,
                                           thickness)
+
+
+def limits(rate: np.ndarray, ceiling: float) -> np.ndarray:
+    """The limiter l_i = min(1, D_max / D_i) (N,) that caps every particle's D_i (``rate``,
+    1/m^2, of ``central_rate``) at ``ceiling`` D_max (1/m^2)."""
     return np.minimum(1.0, ceiling / np.maximum(rate, 1e-300))
 
 
@@ -80,11 +85,12 @@ def viscous_time_step(kinematic_viscosity: float, spacing: float) -> float:
 
 def hyperviscous_change(surface: PointSurface, thickness: np.ndarray, areas: np.ndarray,
                         velocities: np.ndarray, factor: float, spacing: float,
-                        wire: np.ndarray) -> np.ndarray:
+                        wire: np.ndarray, rate: np.ndarray) -> np.ndarray:
     """alpha C(C(v)), m/s, to subtract from the velocities (N, 3); ``factor`` eps, ``spacing``
-    dx in m, ``wire`` (N,) bool: particles whose velocity is prescribed (their change is 0)."""
+    dx in m, ``wire`` (N,) bool: particles whose velocity is prescribed (their change is 0),
+    ``rate`` the D_i of ``central_rate``, 1/m^2."""
     alpha = factor * HYPERVISCOUS_SCALE * (spacing / math.pi) ** 4
-    limit = limits(surface, thickness, areas, 1.0 / (2.0 * math.sqrt(alpha)))
+    limit = limits(rate, 1.0 / (2.0 * math.sqrt(alpha)))
     inner = stress_divergence(surface, thickness, areas, velocities, limit)
     inner[wire] = 0.0
     change = stress_divergence(surface, thickness, areas, inner, limit)

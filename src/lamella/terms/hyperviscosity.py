@@ -33,4 +33,4 @@ class Hyperviscosity(Term):
         if self.factor <= 0.0:
             return None
         return hyperviscous_change(ws.surface, ws.thickness, ws.areas, velocities,
-                                   self.factor, model.spacing, ws.wire)
+                                   self.factor, model.spacing, ws.wire, ws.central_rate)

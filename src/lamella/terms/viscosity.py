@@ -38,7 +38,7 @@ class Viscosity(Term):
         nu = self.kinematic_viscosity(model)
         if nu <= 0.0:
             return None
-        limit = limits(ws.surface, ws.thickness, ws.areas, VISCOUS_CEILING / model.spacing**2)
+        limit = limits(ws.central_rate, VISCOUS_CEILING / model.spacing**2)
         return nu * stress_divergence(ws.surface, ws.thickness, ws.areas,
                                       state.film.velocities, limit)
 
