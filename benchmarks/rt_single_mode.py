@@ -35,6 +35,14 @@ def interface_amplitude(sim: Simulation, thin_volume: float, k: float) -> float:
     return float(np.sum(moved * mode) / row * 2e-3)
 
 
+def velocity_mode(sim: Simulation, k: float) -> float:
+    """The vertical velocity projected on cos(k (x + L/2)) exp(-k |z|), m/s (area-weighted
+    mean): the linear mode grows as exp(s t) in every field, so its log-slope is s."""
+    x, z = sim.state.positions[:, 0], sim.state.positions[:, 2]
+    weight = np.cos(k * (x + SIDE / 2)) * np.exp(-k * np.abs(z)) * sim.workspace.areas
+    return float(np.sum(weight * sim.state.velocities[:, 2]) / np.sum(np.abs(weight)))
+
+
 def run(mode: int, amplitude: float, duration: float, background_pressure: float) -> dict:
     scene = load_scene("rayleigh_taylor_square", {"geometry.jitter": 0.0,
                                                   "solver.background_pressure":
@@ -47,21 +55,25 @@ def run(mode: int, amplitude: float, duration: float, background_pressure: float
     state.volumes = np.where(upper, 2.0 * thin, thin)
     state.thickness = np.where(upper, 1e-6, 5e-7)
     sim = Simulation.from_model(build_model(scene, state), state)
-    times, amplitudes = [], []
+    times, amplitudes, modes = [], [], []
     start = time.perf_counter()
     while sim.time < duration:
         sim.step()
         if sim.steps % 20 == 0:
             times.append(sim.time)
             amplitudes.append(interface_amplitude(sim, thin, k))
+            modes.append(velocity_mode(sim, k))
     t, a = np.array(times), np.abs(np.array(amplitudes))
     late = t > duration / 3
     rate = float(np.polyfit(t[late], np.log(np.maximum(a[late], 1e-12)), 1)[0])
+    w = np.abs(np.array(modes))
+    velocity_rate = float(np.polyfit(t[late], np.log(np.maximum(w[late], 1e-30)), 1)[0])
     return {"mode": mode, "wavelength_m": 2 * SIDE / mode, "amplitude_m": amplitude,
             "background_pressure": background_pressure, "duration_s": duration,
             "steps": sim.steps, "wall_s": time.perf_counter() - start,
             "amplitude_start_m": float(a[0]), "amplitude_end_m": float(a[-1]),
-            "growth_rate": rate, "inviscid_rate": math.sqrt(ATWOOD * GRAVITY * k)}
+            "growth_rate": rate, "velocity_growth_rate": velocity_rate,
+            "velocity_mode_m_s": [float(v) for v in np.array(modes)[::5]], "inviscid_rate": math.sqrt(ATWOOD * GRAVITY * k)}
 
 
 def main() -> None:
