@@ -55,8 +55,12 @@ def test_run_folder_matches_the_simulation(tmp_path):
     assert np.array_equal(points, state.positions)
     for name in ("velocity", "normal", "thickness", "thickness_nm", "area", "volume",
                  "surfactant_concentration", "surface_tension", "kind"):
-        assert np.array_equal(arrays[name].reshape(attributes[name].shape), attributes[name]), name
-    assert np.allclose(arrays["thickness_nm"], arrays["thickness"] * 1e9)
+        expected = attributes[name]
+        if expected.dtype == np.float64:  # point data in float32 (positions stay float64)
+            expected = expected.astype(np.float32)
+        assert arrays[name].dtype == expected.dtype, name
+        assert np.array_equal(arrays[name].reshape(expected.shape), expected), name
+    assert np.allclose(arrays["thickness_nm"], arrays["thickness"] * 1e9, rtol=1e-6)
     pvd = (out / "film.pvd").read_text()
     assert pvd.count("<DataSet") == 4 and "frames/frame_00003.vtp" in pvd
     stage = Usd.Stage.Open(str(out / "film.usdc"))

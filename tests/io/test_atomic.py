@@ -4,6 +4,7 @@ are reported with their name."""
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -86,22 +87,22 @@ def test_truncated_vtp_names_the_file(tmp_path: Path) -> None:
         read_vtp(path)
 
 
-def test_bad_base64_names_the_file_and_array(tmp_path: Path) -> None:
+def test_bad_compressed_data_names_the_file_and_array(tmp_path: Path) -> None:
     path = _written_vtp(tmp_path)
-    text = path.read_text()
-    start = text.index('Name="h"')
-    line_start = text.index("\n", start) + 1
-    damaged = text[:line_start] + "  ####" + text[line_start:]
-    path.write_text(damaged)
-    with pytest.raises(ValueError, match=r"frame\.vtp.*'h'.*base64"):
+    data = path.read_bytes()
+    offset = int(re.search(rb'Name="h" format="appended" offset="(\d+)"', data).group(1))
+    start = data.index(b"_", data.index(b"<AppendedData")) + 1 + offset + 4 * 8  # 1 block
+    damaged = data[:start] + bytes(b ^ 0x5A for b in data[start:start + 16]) + data[start + 16:]
+    path.write_bytes(damaged)
+    with pytest.raises(ValueError, match=r"frame\.vtp.*'h'.*compressed"):
         read_vtp(path)
 
 
 def test_short_array_names_the_file(tmp_path: Path) -> None:
     path = _written_vtp(tmp_path)
-    text = path.read_text()
+    data = path.read_bytes()
     # claim one point more than the arrays hold
-    path.write_text(text.replace('NumberOfPoints="40"', 'NumberOfPoints="41"'))
+    path.write_bytes(data.replace(b'NumberOfPoints="40"', b'NumberOfPoints="41"'))
     with pytest.raises(ValueError, match=r"frame\.vtp"):
         read_vtp(path)
 

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import base64
+import struct
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -53,11 +55,12 @@ def _vtk_read(path: Path):
     return reader.GetOutput()
 
 
-@pytest.mark.parametrize("n", [0, 1, 57])
-def test_vtk_reads_back_exactly(tmp_path: Path, n: int) -> None:
+@pytest.mark.parametrize("compress", [True, False])
+@pytest.mark.parametrize("n", [0, 1, 57, 20000])
+def test_vtk_reads_back_exactly(tmp_path: Path, n: int, compress: bool) -> None:
     positions, point_data = _data(n)
     path = tmp_path / "frame.vtp"
-    write_vtp(path, positions, point_data, FIELD_DATA)
+    write_vtp(path, positions, point_data, FIELD_DATA, compress=compress)
     output = _vtk_read(path)
 
     assert output.GetNumberOfPoints() == n
@@ -101,11 +104,12 @@ def test_vtk_reads_back_exactly(tmp_path: Path, n: int) -> None:
     np.testing.assert_array_equal(gravity, FIELD_DATA["gravity"])
 
 
-@pytest.mark.parametrize("n", [0, 1, 57])
-def test_read_vtp_round_trip(tmp_path: Path, n: int) -> None:
+@pytest.mark.parametrize("compress", [True, False])
+@pytest.mark.parametrize("n", [0, 1, 57, 20000])
+def test_read_vtp_round_trip(tmp_path: Path, n: int, compress: bool) -> None:
     positions, point_data = _data(n, seed=1)
     path = tmp_path / "frame.vtp"
-    write_vtp(path, positions, point_data, FIELD_DATA)
+    write_vtp(path, positions, point_data, FIELD_DATA, compress=compress)
     read_positions, read_point_data, read_field_data = read_vtp(path)
 
     assert read_positions.dtype == np.float64 and read_positions.shape == (n, 3)
@@ -123,6 +127,56 @@ def test_read_vtp_round_trip(tmp_path: Path, n: int) -> None:
     assert read_field_data["lamella_version"] == FIELD_DATA["lamella_version"]
     assert read_field_data["units"] == FIELD_DATA["units"]
     np.testing.assert_array_equal(read_field_data["gravity"], FIELD_DATA["gravity"])
+
+
+def test_normals_are_marked_and_compression_pays(tmp_path: Path) -> None:
+    n = 5000
+    positions, point_data = _data(n, seed=2)
+    point_data["normal"] = positions / np.linalg.norm(positions, axis=1)[:, None]
+    point_data["kind"] = np.zeros(n, dtype=np.int32)
+    compressed, raw = tmp_path / "a.vtp", tmp_path / "b.vtp"
+    write_vtp(compressed, positions, point_data, normals="normal")
+    write_vtp(raw, positions, point_data, compress=False)
+    normals = _vtk_read(compressed).GetPointData().GetNormals()
+    assert normals is not None and normals.GetName() == "normal"
+    assert _vtk_read(raw).GetPointData().GetNormals() is None
+    sizes = compressed.stat().st_size, raw.stat().st_size
+    print(f"\n{n} points, random data: zlib {sizes[0]} B, raw {sizes[1]} B")
+    assert sizes[0] < 0.9 * sizes[1]  # the vertex cells and the int columns compress away
+    with pytest.raises(ValueError, match="normals"):
+        write_vtp(tmp_path / "c.vtp", positions, point_data, normals="thickness")
+
+
+def _legacy_array(vtk_type: str, name: str, array: np.ndarray, extra: str = "") -> str:
+    raw = np.ascontiguousarray(array).tobytes()
+    data = base64.b64encode(struct.pack("<Q", len(raw)) + raw).decode("ascii")
+    return (f'<DataArray type="{vtk_type}" Name="{name}"{extra} format="binary">{data}'
+            "</DataArray>")
+
+
+def test_reads_the_inline_files_of_earlier_versions(tmp_path: Path) -> None:
+    """Run folders written before the appended format (inline base64, uncompressed) still
+    resume and render."""
+    positions, point_data = _data(7, seed=4)
+    thickness, velocity = point_data["thickness"], point_data["velocity"]
+    text = (
+        '<?xml version="1.0"?><VTKFile type="PolyData" version="1.0" '
+        'byte_order="LittleEndian" header_type="UInt64"><PolyData><FieldData>'
+        + _legacy_array("Float64", "time", np.array([0.25]),
+                        ' NumberOfTuples="1" LamellaKind="scalar"')
+        + '</FieldData><Piece NumberOfPoints="7" NumberOfVerts="0" NumberOfPolys="0">'
+        "<PointData>" + _legacy_array("Float64", "thickness", thickness)
+        + _legacy_array("Float64", "velocity", velocity, ' NumberOfComponents="3"')
+        + "</PointData><Points>"
+        + _legacy_array("Float64", "Points", positions, ' NumberOfComponents="3"')
+        + "</Points></Piece></PolyData></VTKFile>")
+    path = tmp_path / "old.vtp"
+    path.write_text(text)
+    read_positions, data, field = read_vtp(path)
+    np.testing.assert_array_equal(read_positions, positions)
+    np.testing.assert_array_equal(data["thickness"], thickness)
+    np.testing.assert_array_equal(data["velocity"], velocity)
+    assert field == {"time": 0.25}
 
 
 def test_one_element_lists_and_columns_keep_their_shape(tmp_path: Path) -> None:

@@ -140,6 +140,13 @@ class Writer:
         """Release what ``open`` took; nothing more is written."""
 
 
+def compact(arrays: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The arrays with float64 as float32 (the frame files' point data: 7 significant digits,
+    what USD keeps too; positions stay float64), others as they are."""
+    return {name: value.astype(np.float32) if value.dtype == np.float64 else value
+            for name, value in arrays.items()}
+
+
 def frame_file(kind: str, frame: int, suffix: str = ".vtp") -> str:
     """A per-frame file's name relative to the run folder: ``frames/{kind}_NNNNN{suffix}``."""
     return f"frames/{kind}_{frame:05d}{suffix}"
@@ -179,7 +186,8 @@ class VtkFrameWriter(_Series):
         return output.vtk
 
     def write_file(self, path: Path, view: FrameView) -> None:
-        write_vtp(path, view.positions, view.attributes, view.field_data)
+        write_vtp(path, view.positions, compact(view.attributes), view.field_data,
+                  normals="normal")
 
 
 class DropletWriter(_Series):
@@ -274,7 +282,7 @@ class UsdWriter(Writer):
 
     def _rebuild(self, frame: int, mesh: bool, spacing: float | None) -> None:
         """Frame ``frame``'s USD layer from its frame files (the values ``write_frame`` wrote:
-        the files hold them in full precision)."""
+        USD keeps float32, which the frame files hold exactly)."""
         from lamella.io.vtk import read_vtp, read_vtp_polys
 
         name = frame_file("frame", frame)

@@ -1,8 +1,13 @@
 """VTK XML output for ParaView: one ``.vtp`` PolyData file per frame and a ``.pvd`` collection
 that lists the frames with their times. Written without the ``vtk`` package.
 
-Every array is inline ``format="binary"``: base64 of a UInt64 little-endian byte count followed
-by the raw little-endian values, uncompressed, so that float64 data keep full precision. Each
+Every array is ``format="appended"``: its raw little-endian values in one ``<AppendedData
+encoding="raw">`` block at the end of the file, each array once, by default compressed with zlib
+(``compressor="vtkZLibDataCompressor"``: per array a UInt64 header of the block count, the
+block size, the last block's size and each block's compressed size, then the blocks), which
+ParaView and ``vtkXMLPolyDataReader`` read; the values keep their dtype (float64 stays Float64,
+float32 Float32). ``read_vtp`` also reads the inline ``format="binary"`` files (base64, a UInt64
+byte count, uncompressed) of earlier lamella versions. Each
 particle is a point and a vertex cell (``<Verts>``), which ParaView draws directly; a file may
 also hold polygons (``<Polys>``, e.g. the triangles of ``lamella.mesh.film_mesh``), with or
 without the vertex cells: ``write_mesh_vtp`` writes a film mesh so (triangles only).
@@ -32,7 +37,9 @@ import numbers
 import os
 import struct
 import xml.etree.ElementTree as ET
+import zlib
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -84,8 +91,33 @@ def _vtk_type(name: str, array: np.ndarray) -> tuple[str, np.ndarray]:
     return vtk_type, np.ascontiguousarray(array, dtype=_NUMPY_TYPE[vtk_type])
 
 
-def _encode(raw: bytes) -> str:
-    return base64.b64encode(struct.pack("<Q", len(raw)) + raw).decode("ascii")
+_BLOCK = 1 << 15  # bytes per compressed block (VTK's default)
+_LEVEL = 1  # zlib level: most of level 6's gain on float data at a fraction of its time
+
+
+class _Appended:
+    """The ``<AppendedData>`` block being built: each array's bytes (with their header) and
+    its offset from the block's start."""
+
+    def __init__(self, compress: bool) -> None:
+        self.compress = compress
+        self.parts: list[bytes] = []
+        self.size = 0
+
+    def add(self, raw: bytes) -> int:
+        """Append one array's bytes; returns its offset."""
+        if self.compress:
+            blocks = [zlib.compress(raw[i:i + _BLOCK], _LEVEL)
+                      for i in range(0, len(raw), _BLOCK)]
+            head = struct.pack(f"<{3 + len(blocks)}Q", len(blocks), _BLOCK, len(raw) % _BLOCK,
+                               *(len(b) for b in blocks))
+            data = head + b"".join(blocks)
+        else:
+            data = struct.pack("<Q", len(raw)) + raw
+        offset = self.size
+        self.parts.append(data)
+        self.size += len(data)
+        return offset
 
 
 def _check_name(kind: str, name: object) -> str:
@@ -97,43 +129,38 @@ def _check_name(kind: str, name: object) -> str:
 
 
 def _data_array(
-    indent: str, vtk_type: str, name: str, array: np.ndarray, extra: str = ""
+    out: _Appended, indent: str, vtk_type: str, name: str, array: np.ndarray, extra: str = ""
 ) -> list[str]:
     components = f' NumberOfComponents="{array.shape[1]}"' if array.ndim == 2 else ""
-    return [
-        f'{indent}<DataArray type="{vtk_type}" Name={quoteattr(name)}{components}{extra}'
-        ' format="binary">',
-        f"{indent}  {_encode(array.tobytes())}",
-        f"{indent}</DataArray>",
-    ]
+    offset = out.add(array.tobytes())
+    return [f'{indent}<DataArray type="{vtk_type}" Name={quoteattr(name)}{components}{extra}'
+            f' format="appended" offset="{offset}"/>']
 
 
-def _string_array(indent: str, name: str, values: Sequence[str], scalar: bool) -> list[str]:
+def _string_array(out: _Appended, indent: str, name: str, values: Sequence[str],
+                  scalar: bool) -> list[str]:
     for value in values:
         if "\0" in value:
             raise ValueError(f"field_data[{name!r}]: strings cannot contain NUL characters")
     raw = b"".join(value.encode("utf-8") + b"\0" for value in values)
     kind = f' LamellaKind="{_SCALAR}"' if scalar else ""
-    return [
-        f'{indent}<Array type="String" Name={quoteattr(name)} NumberOfTuples="{len(values)}"'
-        f'{kind} format="binary">',
-        f"{indent}  {_encode(raw)}",
-        f"{indent}</Array>",
-    ]
+    offset = out.add(raw)
+    return [f'{indent}<Array type="String" Name={quoteattr(name)} NumberOfTuples="{len(values)}"'
+            f'{kind} format="appended" offset="{offset}"/>']
 
 
-def _field_array(indent: str, name: str, value: object) -> list[str]:
+def _field_array(out: _Appended, indent: str, name: str, value: object) -> list[str]:
     where = f"field_data[{name!r}]"
     if isinstance(value, str):
-        return _string_array(indent, name, [value], scalar=True)
+        return _string_array(out, indent, name, [value], scalar=True)
     if isinstance(value, numbers.Integral):
         array = np.array([int(value)], dtype="<i8")
-        return _data_array(indent, "Int64", name, array, _SCALAR_ATTRIBUTES)
+        return _data_array(out, indent, "Int64", name, array, _SCALAR_ATTRIBUTES)
     if isinstance(value, numbers.Real):
         array = np.array([float(value)], dtype="<f8")
-        return _data_array(indent, "Float64", name, array, _SCALAR_ATTRIBUTES)
+        return _data_array(out, indent, "Float64", name, array, _SCALAR_ATTRIBUTES)
     if isinstance(value, Sequence) and all(isinstance(item, str) for item in value):
-        return _string_array(indent, name, list(value), scalar=False)
+        return _string_array(out, indent, name, list(value), scalar=False)
     try:
         array = np.asarray(value)
     except (TypeError, ValueError):
@@ -144,7 +171,7 @@ def _field_array(indent: str, name: str, value: object) -> list[str]:
             f"array, got {type(value).__name__}"
         )
     vtk_type, array = _vtk_type(where, array)
-    return _data_array(indent, vtk_type, name, array, f' NumberOfTuples="{len(array)}"')
+    return _data_array(out, indent, vtk_type, name, array, f' NumberOfTuples="{len(array)}"')
 
 
 def _polygons(polys: object, n: int) -> np.ndarray:
@@ -174,6 +201,8 @@ def write_vtp(
     *,
     polys: np.ndarray | None = None,
     verts: bool = True,
+    compress: bool = True,
+    normals: str | None = None,
 ) -> None:
     """Write particles as a VTK XML PolyData file (``.vtp``), atomically.
 
@@ -189,6 +218,9 @@ def write_vtp(
             triangles), written as ``<Polys>`` (Int64 connectivity and offsets).
         verts: write each particle as a vertex cell (``<Verts>``, the default); with False the
             file's only cells are the polygons.
+        compress: zlib-compress the appended arrays (the default); False writes them raw.
+        normals: the name of the point data that ParaView takes as the points' normals
+            (``<PointData Normals=...>``); it must be a (N, 3) array of ``point_data``.
 
     Raises:
         ValueError: a shape, length, dtype or name is wrong, a position is not finite or a
@@ -209,21 +241,28 @@ def write_vtp(
     n_polys = 0 if polygons is None else polygons.shape[0]
     n_verts = n if verts else 0
 
+    if normals is not None and (normals not in point_data
+                                or np.shape(point_data[normals])[1:] != (3,)):
+        raise ValueError(f"normals: {normals!r} is not a (N, 3) array of point_data")
+    out = _Appended(compress)
+    compressor = ' compressor="vtkZLibDataCompressor"' if compress else ""
     lines = [
         '<?xml version="1.0"?>',
         "<!-- written by lamella -->",
-        '<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" header_type="UInt64">',
+        '<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" header_type="UInt64"'
+        f'{compressor}>',
         "  <PolyData>",
     ]
     if field_data:
         lines.append("    <FieldData>")
         for name, value in field_data.items():
-            lines += _field_array("      ", _check_name("field_data", name), value)
+            lines += _field_array(out, "      ", _check_name("field_data", name), value)
         lines.append("    </FieldData>")
     lines += [
         f'    <Piece NumberOfPoints="{n}" NumberOfVerts="{n_verts}" NumberOfLines="0"'
         f' NumberOfStrips="0" NumberOfPolys="{n_polys}">',
-        "      <PointData>",
+        "      <PointData>" if normals is None
+        else f"      <PointData Normals={quoteattr(normals)}>",
     ]
     for name, value in point_data.items():
         _check_name("point_data", name)
@@ -234,37 +273,39 @@ def write_vtp(
                 f"{where}: expected shape ({n},) or ({n}, k) for {n} points, got {array.shape}"
             )
         vtk_type, array = _vtk_type(where, array)
-        lines += _data_array("        ", vtk_type, name, array)
+        lines += _data_array(out, "        ", vtk_type, name, array)
     lines += [
         "      </PointData>",
         "      <Points>",
-        *_data_array("        ", "Float64", "Points", np.ascontiguousarray(points, dtype="<f8")),
+        *_data_array(out, "        ", "Float64", "Points",
+                     np.ascontiguousarray(points, dtype="<f8")),
         "      </Points>",
     ]
     if verts:
         lines += [
             "      <Verts>",
-            *_data_array("        ", "Int64", "connectivity", np.arange(n, dtype="<i8")),
-            *_data_array("        ", "Int64", "offsets", np.arange(1, n + 1, dtype="<i8")),
+            *_data_array(out, "        ", "Int64", "connectivity", np.arange(n, dtype="<i8")),
+            *_data_array(out, "        ", "Int64", "offsets", np.arange(1, n + 1, dtype="<i8")),
             "      </Verts>",
         ]
     if polygons is not None:
         size = polygons.shape[1]
         lines += [
             "      <Polys>",
-            *_data_array("        ", "Int64", "connectivity",
+            *_data_array(out, "        ", "Int64", "connectivity",
                          np.ascontiguousarray(polygons.ravel(), dtype="<i8")),
-            *_data_array("        ", "Int64", "offsets",
+            *_data_array(out, "        ", "Int64", "offsets",
                          np.arange(1, n_polys + 1, dtype="<i8") * size),
             "      </Polys>",
         ]
     lines += [
         "    </Piece>",
         "  </PolyData>",
-        "</VTKFile>",
-        "",
+        '  <AppendedData encoding="raw">',
+        "   _",
     ]
-    atomic_write_bytes(path, "\n".join(lines).encode("utf-8"))
+    tail = b"\n  </AppendedData>\n</VTKFile>\n"
+    atomic_write_bytes(path, "\n".join(lines).encode("utf-8") + b"".join(out.parts) + tail)
 
 
 def write_mesh_vtp(
@@ -378,9 +419,35 @@ def write_pvd(
 # reading
 
 
+@dataclass(frozen=True)
+class _Data:
+    """Where a file's binary arrays are: the header struct of its ``header_type``, its
+    ``<AppendedData>`` bytes (after the ``_``; empty without one) and whether they are
+    zlib-compressed."""
+
+    header: str
+    appended: bytes = b""
+    compressed: bool = False
+
+
 def _parse(path: Path, file_type: str) -> ET.Element:
+    return _parse_with_data(path, file_type)[0]
+
+
+def _parse_with_data(path: Path, file_type: str) -> tuple[ET.Element, _Data]:
+    """The root element (of the given ``type``) and the file's binary data, else ValueError."""
+    text = path.read_bytes()
+    start = text.find(b"<AppendedData")
+    appended = b""
+    if start >= 0:
+        mark = text.find(b"_", text.find(b">", start))
+        end = text.rfind(b"</AppendedData>")
+        if mark < 0 or end < mark:
+            raise ValueError(f"{path}: <AppendedData> is damaged (no '_' or no end tag)")
+        appended = text[mark + 1:end].rstrip(b"\n ")
+        text = text[:start] + b"</VTKFile>"
     try:
-        root = ET.parse(path).getroot()
+        root = ET.fromstring(text)
     except ET.ParseError as exc:
         raise ValueError(f"{path}: not a readable VTK XML file ({exc})") from None
     if root.tag != "VTKFile" or root.get("type") != file_type:
@@ -388,7 +455,13 @@ def _parse(path: Path, file_type: str) -> ET.Element:
             f"{path}: not a VTK XML {file_type} file (root <{root.tag}> of type "
             f"{root.get('type')!r})"
         )
-    return root
+    header_type = root.get("header_type", "UInt32")
+    if header_type not in _HEADER:
+        raise ValueError(f"{path}: header_type {header_type!r} is not supported")
+    compressor = root.get("compressor")
+    if compressor not in (None, "vtkZLibDataCompressor"):
+        raise ValueError(f"{path}: compressor {compressor!r} is not supported (only zlib)")
+    return root, _Data(_HEADER[header_type], appended, compressor is not None)
 
 
 def _int_attribute(path: Path, element: ET.Element, name: str, default: int | None = None) -> int:
@@ -406,8 +479,8 @@ def _int_attribute(path: Path, element: ET.Element, name: str, default: int | No
     return value
 
 
-def _raw_bytes(path: Path, element: ET.Element, where: str, header: str) -> bytes:
-    """The data bytes of one inline array (binary or ascii), else ValueError."""
+def _raw_bytes(path: Path, element: ET.Element, where: str, data: _Data) -> bytes:
+    """The data bytes of one array (ascii, inline binary or appended), else ValueError."""
     text = element.text or ""
     data_format = element.get("format", "ascii")
     if data_format == "ascii":
@@ -416,16 +489,30 @@ def _raw_bytes(path: Path, element: ET.Element, where: str, header: str) -> byte
             return bytes(values)
         except ValueError:
             raise ValueError(f"{path}: {where}: bad ascii string data") from None
+    size = struct.calcsize(data.header)
+    if data_format == "appended":
+        offset = _int_attribute(path, element, "offset")
+        raw = data.appended[offset:]
+        if data.compressed:
+            return _decompress(path, where, raw, data.header)
+        if len(raw) < size:
+            raise ValueError(f"{path}: {where}: the data are shorter than their header")
+        (count,) = struct.unpack(data.header, raw[:size])
+        if count > len(raw) - size:
+            raise ValueError(f"{path}: {where}: the header announces {count} bytes but "
+                             f"{len(raw) - size} follow")
+        return raw[size:size + count]
     if data_format != "binary":
         raise ValueError(f"{path}: {where}: format {data_format!r} is not supported")
+    if data.compressed:
+        raise ValueError(f"{path}: {where}: compressed inline data are not supported")
     try:
         raw = base64.b64decode("".join(text.split()), validate=True)
     except (binascii.Error, ValueError) as exc:
         raise ValueError(f"{path}: {where}: bad base64 data ({exc})") from None
-    size = struct.calcsize(header)
     if len(raw) < size:
         raise ValueError(f"{path}: {where}: the data are shorter than their header")
-    (count,) = struct.unpack(header, raw[:size])
+    (count,) = struct.unpack(data.header, raw[:size])
     if count != len(raw) - size:
         raise ValueError(
             f"{path}: {where}: the header announces {count} bytes but {len(raw) - size} follow"
@@ -433,8 +520,37 @@ def _raw_bytes(path: Path, element: ET.Element, where: str, header: str) -> byte
     return raw[size:]
 
 
+def _decompress(path: Path, where: str, raw: bytes, header: str) -> bytes:
+    """One zlib-compressed array (its block header, then the blocks), else ValueError."""
+    size = struct.calcsize(header)
+    if len(raw) < 3 * size:
+        raise ValueError(f"{path}: {where}: the data are shorter than their header")
+    kind = header[1]
+    blocks, block, last = struct.unpack(f"<3{kind}", raw[:3 * size])
+    start = (3 + blocks) * size
+    if len(raw) < start:
+        raise ValueError(f"{path}: {where}: the data are shorter than their header")
+    sizes = struct.unpack(f"<{blocks}{kind}", raw[3 * size:start])
+    if start + sum(sizes) > len(raw):
+        raise ValueError(f"{path}: {where}: the header announces {sum(sizes)} compressed bytes "
+                         f"but {len(raw) - start} follow")
+    parts, position = [], start
+    for index, length in enumerate(sizes):
+        try:
+            part = zlib.decompress(raw[position:position + length])
+        except zlib.error as exc:
+            raise ValueError(f"{path}: {where}: bad compressed data ({exc})") from None
+        expected = last if (index == blocks - 1 and last) else block
+        if len(part) != expected:
+            raise ValueError(f"{path}: {where}: block {index} holds {len(part)} bytes, "
+                             f"expected {expected}")
+        parts.append(part)
+        position += length
+    return b"".join(parts)
+
+
 def _read_array(
-    path: Path, element: ET.Element, where: str, header: str, tuples: int | None
+    path: Path, element: ET.Element, where: str, header: _Data, tuples: int | None
 ) -> np.ndarray:
     """A numeric <DataArray> as a native-endian array, (n,) or (n, k) if it has components."""
     vtk_type = element.get("type")
@@ -466,7 +582,7 @@ def _read_array(
     return array
 
 
-def _read_strings(path: Path, element: ET.Element, where: str, header: str) -> list[str]:
+def _read_strings(path: Path, element: ET.Element, where: str, header: _Data) -> list[str]:
     raw = _raw_bytes(path, element, where, header)
     if raw and not raw.endswith(b"\0"):
         raise ValueError(f"{path}: {where}: the last string is not NUL-terminated")
@@ -496,15 +612,9 @@ def read_vtp(
         OSError: the file cannot be opened.
     """
     file = Path(path)
-    root = _parse(file, "PolyData")
+    root, header = _parse_with_data(file, "PolyData")
     if root.get("byte_order", "LittleEndian") != "LittleEndian":
         raise ValueError(f"{file}: byte_order {root.get('byte_order')!r} is not supported")
-    header_type = root.get("header_type", "UInt32")
-    if header_type not in _HEADER:
-        raise ValueError(f"{file}: header_type {header_type!r} is not supported")
-    if root.get("compressor"):
-        raise ValueError(f"{file}: compressed files ({root.get('compressor')}) are not supported")
-    header = _HEADER[header_type]
     polydata = root.find("PolyData")
     if polydata is None:
         raise ValueError(f"{file}: no <PolyData> element")
@@ -560,11 +670,7 @@ def read_vtp_polys(path: str | os.PathLike[str]) -> np.ndarray:
         OSError: the file cannot be opened.
     """
     file = Path(path)
-    root = _parse(file, "PolyData")
-    header_type = root.get("header_type", "UInt32")
-    if header_type not in _HEADER:
-        raise ValueError(f"{file}: header_type {header_type!r} is not supported")
-    header = _HEADER[header_type]
+    root, header = _parse_with_data(file, "PolyData")
     pieces = root.findall("PolyData/Piece")
     if len(pieces) != 1:
         raise ValueError(f"{file}: {len(pieces)} <Piece> elements, expected exactly 1")
