@@ -46,6 +46,9 @@ if TYPE_CHECKING:
 __all__ = ["WRITERS", "DropletWriter", "FrameView", "PlyWriter", "Recorder", "RunInfo",
            "SurfaceMeshWriter", "UsdWriter", "VtkFrameWriter", "Writer", "frame_file"]
 
+SURFACE_ARRAYS = ("thickness_nm", "normal")
+"""The per-particle attributes a ``surface_NNNNN.vtp`` mesh carries."""
+
 PLY_SCALARS = ("thickness_nm", "surfactant_concentration", "surface_tension")
 """The per-particle attributes a ``.ply`` mesh carries, in this order."""
 
@@ -207,8 +210,9 @@ class DropletWriter(_Series):
 
 
 class SurfaceMeshWriter(_Series):
-    """``frames/surface_NNNNN.vtp``: the film mesh with all the particle attributes;
-    ``surface.pvd``."""
+    """``frames/surface_NNNNN.vtp``: the film mesh on the particles with the point data that
+    draw it (``SURFACE_ARRAYS``: thickness in nm, the normals, float32); ``surface.pvd``. The
+    other attributes are in the frame file, on the same points in the same order."""
 
     kind, collection = "surface", "surface.pvd"
 
@@ -217,7 +221,9 @@ class SurfaceMeshWriter(_Series):
         return output.vtk and output.mesh
 
     def write_file(self, path: Path, view: FrameView) -> None:
-        write_mesh_vtp(path, view.positions, view.triangles, view.attributes, view.field_data)
+        write_mesh_vtp(path, view.positions, view.triangles,
+                       compact({k: view.attributes[k] for k in SURFACE_ARRAYS}),
+                       view.field_data, normals="normal")
 
 
 class PlyWriter(Writer):

@@ -215,7 +215,8 @@ def write_vtp(
         field_data: per-file values: str, int (Int64), float (Float64), a sequence of str, or a
             1-D numeric array.
         polys: optional (P, k) polygons, k >= 3 vertex indices into ``positions`` each (e.g.
-            triangles), written as ``<Polys>`` (Int64 connectivity and offsets).
+            triangles), written as ``<Polys>`` (Int32 connectivity and offsets, Int64 beyond
+            2^31 indices).
         verts: write each particle as a vertex cell (``<Verts>``, the default); with False the
             file's only cells are the polygons.
         compress: zlib-compress the appended arrays (the default); False writes them raw.
@@ -290,12 +291,14 @@ def write_vtp(
         ]
     if polygons is not None:
         size = polygons.shape[1]
+        small = max(polygons.size, n) < 2**31  # Int32 indices then (half the bytes)
+        index_type, index_dtype = ("Int32", "<i4") if small else ("Int64", "<i8")
         lines += [
             "      <Polys>",
-            *_data_array(out, "        ", "Int64", "connectivity",
-                         np.ascontiguousarray(polygons.ravel(), dtype="<i8")),
-            *_data_array(out, "        ", "Int64", "offsets",
-                         np.arange(1, n_polys + 1, dtype="<i8") * size),
+            *_data_array(out, "        ", index_type, "connectivity",
+                         np.ascontiguousarray(polygons.ravel(), dtype=index_dtype)),
+            *_data_array(out, "        ", index_type, "offsets",
+                         np.arange(1, n_polys + 1, dtype=index_dtype) * size),
             "      </Polys>",
         ]
     lines += [
@@ -314,9 +317,11 @@ def write_mesh_vtp(
     triangles: np.ndarray,
     point_data: Mapping[str, np.ndarray] | None = None,
     field_data: Mapping[str, object] | None = None,
+    normals: str | None = None,
 ) -> None:
     """Write a triangle mesh as a VTK XML PolyData file (``.vtp``) for ParaView, atomically:
-    the triangles as ``<Polys>`` (no vertex cells) and per-vertex ``point_data``.
+    the triangles as ``<Polys>`` (no vertex cells) and per-vertex ``point_data``; ``normals``
+    names the point data ParaView shades with (as ``write_vtp``).
 
     Args:
         path: the file (replaced atomically if it exists).
@@ -332,7 +337,8 @@ def write_mesh_vtp(
     points = as_array("positions", positions, ndim=2, width=3)
     require_finite("positions", points)
     tris = as_triangles("triangles", triangles, points.shape[0])
-    write_vtp(path, points, point_data or {}, field_data, polys=tris, verts=False)
+    write_vtp(path, points, point_data or {}, field_data, polys=tris, verts=False,
+              normals=normals)
 
 
 def write_droplets_vtp(
