@@ -12,7 +12,14 @@ neither USD (``pxr``) nor SciPy, Polyscope or imageio; ``lamella.run`` loads the
 from __future__ import annotations
 
 import importlib
+import os
 from typing import TYPE_CHECKING
+
+# Numba's OpenMP workers sleep between the step's parallel regions instead of spinning: on a
+# busy machine a spinning idle worker takes the core the main thread needs (2.8k bubble, 2
+# cores under load: 109 ms a step spinning, 21 ms passive; quiet: 12.5 and 12.7 ms). Read by
+# the OpenMP runtime when Numba loads it, after this; a value the user set is kept.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 if TYPE_CHECKING:
     from lamella import sample

@@ -42,3 +42,19 @@ def test_public_names_resolve_lazily():
     assert lamella.scene.load_scene is lamella.load_scene  # submodules as attributes
     with pytest.raises(AttributeError, match="no_such_name"):
         lamella.no_such_name  # noqa: B018
+
+
+@pytest.mark.parametrize("given, expected", [(None, "PASSIVE"), ("ACTIVE", "ACTIVE")])
+def test_openmp_workers_sleep_unless_the_user_says_otherwise(given, expected):
+    """Idle OpenMP workers must not spin between parallel regions (docs/design/runs.md); set
+    before Numba loads its OpenMP layer, and a value the user set is kept."""
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    if given is not None:
+        env["OMP_WAIT_POLICY"] = given
+    script = ("import lamella, os, numba\nassert 'numba.np.ufunc.omppool' not in "
+              "__import__('sys').modules\nprint(os.environ['OMP_WAIT_POLICY'])")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          check=True, timeout=120, env=env)
+    assert done.stdout.split() == [expected]
