@@ -73,7 +73,8 @@ def run(mode: int, amplitude: float, duration: float, background_pressure: float
             "steps": sim.steps, "wall_s": time.perf_counter() - start,
             "amplitude_start_m": float(a[0]), "amplitude_end_m": float(a[-1]),
             "growth_rate": rate, "velocity_growth_rate": velocity_rate,
-            "velocity_mode_m_s": [float(v) for v in np.array(modes)[::5]], "inviscid_rate": math.sqrt(ATWOOD * GRAVITY * k)}
+            "velocity_mode_m_s": [float(v) for v in np.array(modes)[::5]],
+            "inviscid_rate": math.sqrt(ATWOOD * GRAVITY * k)}
 
 
 def main() -> None:
