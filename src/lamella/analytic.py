@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["coupled_shape_modes", "shape_amplitude", "shape_mode_displacement"]
+__all__ = ["coupled_shape_modes", "l2_energy", "shape_amplitude", "shape_mode_displacement",
+           "viscous_shape_mode_rate"]
 
 
 def coupled_shape_modes(radius: float, tension: float, elasticity: float, film_mass: float,
@@ -58,3 +59,40 @@ def shape_amplitude(positions: np.ndarray) -> tuple[float, float]:
     p2 = 0.5 * (3.0 * (offset[:, 2] / r) ** 2 - 1.0)
     mean = r.mean()
     return float(mean), float(np.sum((r - mean) * p2) / np.sum(p2 * p2))
+
+
+def viscous_shape_mode_rate(kinematic_viscosity: float, radius: float, normal: float,
+                            tangential: float) -> float:
+    """The amplitude decay rate (1/s) of the l = 2 mode (w P2 r_hat + v dP2/dtheta e_theta),
+    (w, v) = (``normal``, ``tangential``), of a sphere of ``radius`` m under lamella's viscous
+    stress rho h nu (2 D + tr(D) I) (``physics.viscosity``: LB u + 2 grad div u on a flat
+    film), ``kinematic_viscosity`` nu in m^2/s. D is the surface rate of strain: the tangential
+    velocity's gradient plus the normal velocity times the curvature, D_thth = (v P2'' + w P2) /
+    R, D_phph = (v cot(theta) P2' + w P2) / R; the rate is int Phi / (2 int |U|^2) with
+    Phi = 2 D:D + tr(D)^2 (per rho h nu) and U the mode's velocity shape."""
+    theta = np.linspace(0.0, np.pi, 20001)
+    c, s = np.cos(theta), np.sin(theta)
+    p2, dp2, ddp2 = 0.5 * (3 * c * c - 1), -3 * c * s, -3 * (c * c - s * s)
+    d_tt = (tangential * ddp2 + normal * p2) / radius
+    d_pp = (tangential * (-3 * c * c) + normal * p2) / radius
+    phi = 2 * (d_tt**2 + d_pp**2) + (d_tt + d_pp) ** 2
+    speed2 = normal**2 * p2 * p2 + tangential**2 * dp2 * dp2
+    return float(kinematic_viscosity * np.trapezoid(phi * s, theta)
+                 / (2 * np.trapezoid(speed2 * s, theta)))
+
+
+def l2_energy(positions: np.ndarray, velocities: np.ndarray, omega: float) -> float:
+    """sum over the five real l = 2 harmonics of a_m^2 + (da_m/dt / omega)^2, m^2: a_m the
+    coefficients of r - mean r about the centroid, da_m/dt those of the radial velocity. It
+    does not depend on how the sampling orients the mode (the five m are degenerate and a
+    sampled sphere mixes them) and, for one mode of frequency ``omega`` (rad/s), decays as
+    exp(-2 lambda t)."""
+    offset = positions - positions.mean(axis=0)
+    r = np.linalg.norm(offset, axis=1)
+    x, y, z = (offset / r[:, None]).T
+    harmonics = np.stack([x * y, y * z, 0.5 * (3 * z * z - 1) / np.sqrt(3.0), x * z,
+                          0.5 * (x * x - y * y)])
+    norms = np.sum(harmonics * harmonics, axis=1)
+    radial = np.sum(velocities * (offset / r[:, None]), axis=1)
+    shape, rate = harmonics @ (r - r.mean()) / norms, harmonics @ radial / norms
+    return float(np.sum(shape**2 + (rate / omega) ** 2))

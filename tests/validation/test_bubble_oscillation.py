@@ -15,9 +15,11 @@ from conftest import (
 )
 from test_flexural_wave import zero_crossings
 
-from lamella.analytic import shape_mode_displacement
+from lamella.analytic import l2_energy, shape_mode_displacement, viscous_shape_mode_rate
 from lamella.physics.air import bubble_added_mass
 from lamella.solver import Simulation
+from lamella.terms import Hyperviscosity
+from lamella.terms.registry import default_terms
 
 pytestmark = pytest.mark.slow
 
@@ -71,3 +73,32 @@ def test_l2_frequency(mode, with_air):
           f"dt set by {sim.dt_bound}")
     assert len(crossings) >= 5
     assert abs(measured / expected - 1) < 0.05
+
+
+def test_viscosity_damps_the_high_mode_at_the_rate_of_its_stress():
+    """Issue #12, items 5 and 6: the viscous stress on a curved film (tangential and normal
+    motion) damps the l = 2 high mode at the rate of the continuum stress. The scheme's own
+    drift of the mode's energy (it grows here; docs/design/dynamics.md, In-plane waves) is the
+    same with and without viscosity, so the difference of the two runs is the viscous rate."""
+    spacing = BUBBLE_RADIUS / 10  # R / dx = 10: 1.3k particles
+    omegas, vectors = coupled_l2_frequencies(BUBBLE_RADIUS, TENSION, ELASTICITY, FILM_MASS)
+    w, v = vectors[:, 1] / vectors[0, 1]
+    rates = {}
+    for viscosity in (0.0, PARAMS.viscosity):
+        state = soap_bubble(spacing)
+        state.positions = state.positions + shape_mode_displacement(state.positions, w, v, 1e-4)
+        sim = Simulation(state, PARAMS.replace(viscosity=viscosity),
+                         terms=default_terms(Hyperviscosity(factor=0.0)), enclosed="all")
+        times, energy = [], []
+        while sim.time < 40 * 2 * np.pi / omegas[1]:
+            times.append(sim.time)
+            energy.append(l2_energy(sim.state.positions, sim.state.velocities, omegas[1]))
+            sim.step()
+        rates[viscosity] = -0.5 * np.polyfit(times, np.log(energy), 1)[0]
+    measured = rates[PARAMS.viscosity] - rates[0.0]
+    expected = viscous_shape_mode_rate(PARAMS.viscosity / PARAMS.density, BUBBLE_RADIUS, w, v)
+    print(f"\nl = 2 high mode (w, v) = (1, {v:.3f}), R/dx = 10, {sim.steps} steps: energy rate "
+          f"{rates[0.0]:+.3f} /s without viscosity, {rates[PARAMS.viscosity]:+.3f} /s with; "
+          f"viscous part {measured:.4f} /s, expected {expected:.4f} /s "
+          f"({measured / expected - 1:+.1%}; band 15%)")
+    assert abs(measured / expected - 1) < 0.15
