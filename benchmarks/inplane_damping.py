@@ -89,7 +89,8 @@ def run_case(case: str, ratio: float, periods: float, mode: int, amplitude: floa
             "overrides": overrides or {},
             "events": {k: n for k, n in sim.events.items() if n},
             "viscous_rate_expected": viscous_shape_mode_rate(
-                params.viscosity / params.density, RADIUS, w, v)}
+                params.viscosity / params.density, RADIUS, w, v, params.density * THICKNESS,
+                air_mass)}
 
 
 def main() -> None:

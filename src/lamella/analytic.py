@@ -62,23 +62,27 @@ def shape_amplitude(positions: np.ndarray) -> tuple[float, float]:
 
 
 def viscous_shape_mode_rate(kinematic_viscosity: float, radius: float, normal: float,
-                            tangential: float) -> float:
+                            tangential: float, film_mass: float = 1.0,
+                            air_mass: float = 0.0) -> float:
     """The amplitude decay rate (1/s) of the l = 2 mode (w P2 r_hat + v dP2/dtheta e_theta),
     (w, v) = (``normal``, ``tangential``), of a sphere of ``radius`` m under lamella's viscous
     stress rho h nu (2 D + tr(D) I) (``physics.viscosity``: LB u + 2 grad div u on a flat
     film), ``kinematic_viscosity`` nu in m^2/s. D is the surface rate of strain: the tangential
     velocity's gradient plus the normal velocity times the curvature, D_thth = (v P2'' + w P2) /
-    R, D_phph = (v cot(theta) P2' + w P2) / R; the rate is int Phi / (2 int |U|^2) with
-    Phi = 2 D:D + tr(D)^2 (per rho h nu) and U the mode's velocity shape."""
+    R, D_phph = (v cot(theta) P2' + w P2) / R; the rate is rho h nu int Phi / (2 int (m_n U_n^2
+    + m_t U_t^2)) with Phi = 2 D:D + tr(D)^2, U the mode's velocity shape, m_t = rho h
+    (``film_mass``, kg/m^2) and m_n = rho h + ``air_mass`` (the air's added mass moves with
+    normal motion only); without air the masses cancel."""
     theta = np.linspace(0.0, np.pi, 20001)
     c, s = np.cos(theta), np.sin(theta)
     p2, dp2, ddp2 = 0.5 * (3 * c * c - 1), -3 * c * s, -3 * (c * c - s * s)
     d_tt = (tangential * ddp2 + normal * p2) / radius
     d_pp = (tangential * (-3 * c * c) + normal * p2) / radius
     phi = 2 * (d_tt**2 + d_pp**2) + (d_tt + d_pp) ** 2
-    speed2 = normal**2 * p2 * p2 + tangential**2 * dp2 * dp2
-    return float(kinematic_viscosity * np.trapezoid(phi * s, theta)
-                 / (2 * np.trapezoid(speed2 * s, theta)))
+    inertia = ((film_mass + air_mass) * normal**2 * p2 * p2
+               + film_mass * tangential**2 * dp2 * dp2)
+    return float(kinematic_viscosity * film_mass * np.trapezoid(phi * s, theta)
+                 / (2 * np.trapezoid(inertia * s, theta)))
 
 
 def l2_energy(positions: np.ndarray, velocities: np.ndarray, omega: float) -> float:
