@@ -207,6 +207,7 @@ def film_mesh(
     owner = np.repeat(np.arange(n, dtype=np.int64), counts)
     valid = np.arange(cap)[None, :] < counts[:, None]
     proposed = np.column_stack([owner, pairs[valid]])
+    del owner, valid, pairs, neighbors  # the peak memory of a large mesh is in what follows
     if proposed.shape[0] == 0:
         return np.zeros((0, 3), dtype=np.int64)
     proposed.sort(axis=1)
@@ -216,19 +217,23 @@ def film_mesh(
         candidates = np.column_stack([keys // (n * n), keys // n % n, keys % n])
     else:
         candidates, votes = np.unique(proposed, axis=0, return_counts=True)
+    del proposed
 
     a, b, c = (points[candidates[:, k]] for k in range(3))
     lengths2 = np.column_stack([np.einsum("ij,ij->i", b - a, b - a),
                                 np.einsum("ij,ij->i", c - b, c - b),
                                 np.einsum("ij,ij->i", a - c, a - c)])
     face = np.cross(b - a, c - a)
+    del b, c
     side = np.einsum("ij,ij->i", face, normal[candidates].sum(axis=1))
     good = (lengths2.max(axis=1) <= radius * radius) & (side != 0.0)
     candidates, votes = candidates[good], votes[good]
     lengths2, face, side = lengths2[good], face[good], side[good]
+    del a, good
     flip = side < 0.0
     candidates[flip] = candidates[flip][:, [0, 2, 1]]
     quality = 2.0 * math.sqrt(3.0) * np.linalg.norm(face, axis=1) / lengths2.sum(axis=1)
+    del face, lengths2, side, flip
     if candidates.shape[0] == 0:
         return np.zeros((0, 3), dtype=np.int64)
 
@@ -238,6 +243,7 @@ def film_mesh(
     forward = (heads * n + tails).ravel()
     reverse = (tails * n + heads).ravel()
     keys, inverse = np.unique(np.concatenate([forward, reverse]), return_inverse=True)
+    del heads, tails, forward, reverse, quality
     t = candidates.shape[0]
     forward_id = inverse[: 3 * t].reshape(t, 3)
     reverse_id = inverse[3 * t :].reshape(t, 3)
