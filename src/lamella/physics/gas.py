@@ -42,6 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lamella._validate import positive
+from lamella.backends.numba.gas import mesh_volume_sums
 from lamella.mesh import film_mesh, mesh_boundary_edges
 
 __all__ = ["REMESH_STEPS", "EnclosedGas", "gas_volume", "mesh_volume"]
@@ -68,16 +69,11 @@ def mesh_volume(positions: np.ndarray, curvature: np.ndarray, triangles: np.ndar
     plus the caps of the curved film above the triangles from the mean curvature ``curvature``
     (N,), 1/m (see the module docstring), m^3; about ``reference`` (default the centroid)."""
     centre = positions.mean(axis=0) if reference is None else reference
-    a, b, d = (positions[triangles[:, k]] - centre for k in range(3))
-    cross = np.cross(b - a, d - a)
-    flat = float(np.einsum("ij,ij->i", np.cross(a, b), d).sum()) / 6.0
-    caps = np.zeros(triangles.shape[0])
-    for p, q in ((0, 1), (1, 2), (2, 0)):
-        edge = positions[triangles[:, q]] - positions[triangles[:, p]]
-        caps += (curvature[triangles[:, p]] + curvature[triangles[:, q]]) \
-            * np.einsum("ij,ij->i", edge, edge)
-    area = 0.5 * np.sqrt(np.einsum("ij,ij->i", cross, cross))
-    return flat + float(area @ caps) / 96.0
+    flat, caps = mesh_volume_sums(np.ascontiguousarray(positions, dtype=np.float64),
+                                  np.ascontiguousarray(curvature, dtype=np.float64),
+                                  np.ascontiguousarray(triangles, dtype=np.int64),
+                                  np.ascontiguousarray(centre, dtype=np.float64))
+    return flat / 6.0 + caps / 96.0
 
 
 @dataclass
