@@ -125,6 +125,25 @@ def write_run(folder, frames=2, count=12, spacing=1e-3):
 
 
 @needs_blender
+def test_relative_run_and_out_paths(tmp_path, monkeypatch):
+    """The README writes ``lamella render runs/x --engine cycles --out renders/x``: relative
+    paths, which Blender (run in its work folder) must not see as they are."""
+    write_run(tmp_path / "runs" / "film", frames=1)
+    monkeypatch.chdir(tmp_path)
+    camera = Camera((0.0, -0.004, 0.03), (0.0, 0.0, 0.0), fov_deg=35.0)
+    paths = render_cycles("runs/film", size=(32, 24), samples=2, camera=camera,
+                          out_dir="renders/film")
+    assert [p.name for p in paths] == ["frame_00000.png"]
+    assert (tmp_path / "renders" / "film" / "frame_00000.png").stat().st_size > 0
+    assert (tmp_path / "renders" / "film" / "scene.blend").stat().st_size > 0
+    out = render_meshes(*patches()[:1], [300.0] * 5, face_on_camera(), (40, 12), 2,
+                        "meshes/patches.png", blend="meshes/patches.blend")
+    assert (tmp_path / "meshes" / "patches.png").stat().st_size > 0
+    assert (tmp_path / "meshes" / "patches.blend").stat().st_size > 0
+    assert out.name == "patches.png"
+
+
+@needs_blender
 def test_render_cycles_run_folder(tmp_path):
     folder = write_run(tmp_path / "run")
     camera = Camera((0.0, -0.004, 0.03), (0.0, 0.0, 0.0), fov_deg=35.0)

@@ -250,7 +250,8 @@ def render_meshes(meshes: Sequence[tuple[np.ndarray, np.ndarray]],
     if not points:
         raise RenderError("render_meshes: no meshes")
     has_normals = len(vertex_normals) == len(points)  # all meshes have normals (else none)
-    work = Path(tempfile.mkdtemp(prefix=".cycles-", dir=out.parent))
+    # absolute: Blender runs in the work folder, where a relative path would not resolve
+    work = Path(tempfile.mkdtemp(prefix=".cycles-", dir=out.parent)).resolve()
     try:
         all_points = np.concatenate(points)
         radius = _write_mesh(work / "frame.npz", all_points, np.concatenate(triangles),
@@ -316,7 +317,8 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
     out.mkdir(parents=True, exist_ok=True)
     if find_blender(folder) is None:  # fail before the meshing work
         raise RenderError(f"no Blender found: {INSTALL_HINT}")
-    work = Path(tempfile.mkdtemp(prefix=".cycles-", dir=out))
+    # absolute: Blender runs in the work folder, where a relative path would not resolve
+    work = Path(tempfile.mkdtemp(prefix=".cycles-", dir=out)).resolve()
     try:
         jobs, pairs, view, orbit = [], [], None, False
         for n, k in enumerate(chosen):
