@@ -12,6 +12,7 @@ import json
 import os
 import re
 import sys
+import time
 from pathlib import Path
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -164,8 +165,15 @@ def _render(args: argparse.Namespace) -> int:
         if args.color_by or args.video:
             raise RenderError("--engine cycles: --color-by and --video are preview options")
         frames = select_frames(run_frames(Path(args.run_dir)), args.frames)
+        start = time.perf_counter()
+
+        def progress(done: int, total: int) -> None:
+            elapsed = time.perf_counter() - start
+            print(f"lamella render: {done}/{total} Cycles images, {elapsed:.0f} s, about "
+                  f"{elapsed / done * (total - done):.0f} s left", file=sys.stderr, flush=True)
+
         paths = render_cycles(args.run_dir, frames, size=_size(args.size), samples=args.samples,
-                              out_dir=args.out, camera=args.camera)
+                              out_dir=args.out, camera=args.camera, progress=progress)
         print(f"lamella: {len(paths)} Cycles images and scene.blend in {paths[0].parent}")
         return EXIT_OK
     from lamella.render.frames import render_run

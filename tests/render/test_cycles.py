@@ -147,7 +147,10 @@ def test_relative_run_and_out_paths(tmp_path, monkeypatch):
 def test_render_cycles_run_folder(tmp_path):
     folder = write_run(tmp_path / "run")
     camera = Camera((0.0, -0.004, 0.03), (0.0, 0.0, 0.0), fov_deg=35.0)
-    paths = render_cycles(folder, size=(64, 48), samples=8, camera=camera)
+    calls = []
+    paths = render_cycles(folder, size=(64, 48), samples=8, camera=camera,
+                          progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(1, 2), (2, 2)]  # as Blender writes each image
     assert [p.name for p in paths] == ["frame_00000.png", "frame_00001.png"]
     assert all(p.parent == folder / "render_cycles" for p in paths)
     assert (folder / "render_cycles" / "scene.blend").stat().st_size > 0
@@ -183,3 +186,11 @@ def test_blender_failure_quotes_its_stderr(tmp_path, monkeypatch):
         render_meshes(meshes, THICKNESS_NM, face_on_camera(), (32, 32), 1, tmp_path / "x.png")
     assert "exit status 3" in str(failure.value)
     assert not (tmp_path / "x.png").exists()
+
+
+@needs_blender
+def test_a_render_past_its_timeout_is_stopped(tmp_path):
+    folder = write_run(tmp_path / "run", frames=1)
+    with pytest.raises(RenderError, match=r"did not finish within 0\.5 s"):
+        render_cycles(folder, size=(32, 24), samples=2, timeout=0.5, out_dir=tmp_path / "out")
+    assert list((tmp_path / "out").iterdir()) == []  # no work folder, no partial image

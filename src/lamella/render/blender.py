@@ -25,7 +25,8 @@ import shutil
 import subprocess
 import sys
 import tempfile
-from collections.abc import Sequence
+import threading
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -46,6 +47,7 @@ __all__ = ["BACKDROP", "find_blender", "render_cycles", "render_meshes"]
 
 ENV_VAR = "LAMELLA_BLENDER_PYTHON"
 SCENE_SCRIPT = Path(__file__).with_name("blender_scene.py")
+WROTE = "blender_scene.py: wrote "  # the scene script's line after each image
 BACKDROP = 0.002  # studio backdrop radiance relative to the white light: 0.02 after exposure 10
 STDERR_TAIL = 3000  # characters of Blender's stderr quoted in a RenderError
 INSTALL_HINT = ("install Blender's Python module with `make blender-env` (bpy==5.0.1 in "
@@ -156,8 +158,10 @@ def _write_mesh(path: Path, points, triangles, thickness_nm, normals=None) -> fl
 
 def _run_job(work: Path, frames: list[dict], size: tuple[int, int], samples: int,
              blend: Path | None, environment: str, backdrop: float, exposure: float,
-             denoise: bool, timeout: float | None, run_dir: Path | None = None) -> None:
-    """Write the job JSON in ``work`` and run Blender on it; RenderError on failure."""
+             denoise: bool, timeout: float | None, run_dir: Path | None = None,
+             progress: Callable[[int, int], None] | None = None) -> None:
+    """Write the job JSON in ``work`` and run Blender on it; RenderError on failure.
+    ``progress(done, total)`` is called as each frame's image is written."""
     prefix = find_blender(run_dir)
     if prefix is None:
         hint = ""
@@ -179,18 +183,44 @@ def _run_job(work: Path, frames: list[dict], size: tuple[int, int], samples: int
     job_file.write_text(json.dumps(job, indent=1), encoding="utf-8")
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
     command = [*prefix, str(SCENE_SCRIPT), "--", str(job_file)]
-    try:
-        done = subprocess.run(command, capture_output=True, text=True, env=env, cwd=work,
-                              timeout=timeout, check=False)
-    except subprocess.TimeoutExpired:
-        raise RenderError(f"Blender did not finish within {timeout} s ({' '.join(command)})"
-                          ) from None
-    except OSError as exc:
-        raise RenderError(f"cannot start Blender ({' '.join(prefix)}): {exc}; "
-                          f"{INSTALL_HINT}") from None
-    if done.returncode != 0:
-        tail = (done.stderr.strip() or done.stdout.strip())[-STDERR_TAIL:]
-        raise RenderError(f"Blender failed (exit status {done.returncode}, "
+    stdout: list[str] = []
+    with open(work / "blender_stderr.txt", "w+", encoding="utf-8") as stderr:
+        try:
+            process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=stderr, text=True,
+                                       env=env, cwd=work)
+        except OSError as exc:
+            raise RenderError(f"cannot start Blender ({' '.join(prefix)}): {exc}; "
+                              f"{INSTALL_HINT}") from None
+        expired = threading.Event()
+
+        def stop() -> None:
+            expired.set()
+            process.kill()
+
+        timer = None if timeout is None else threading.Timer(timeout, stop)
+        if timer is not None:
+            timer.start()
+        try:
+            written = 0
+            for line in process.stdout:  # the scene script reports each frame it wrote
+                stdout.append(line)
+                if line.startswith(WROTE) and progress is not None:
+                    written += 1
+                    progress(written, len(frames))
+            returncode = process.wait()
+        finally:
+            if timer is not None:
+                timer.cancel()
+            if process.poll() is None:  # interrupted (Ctrl-C): do not leave Blender running
+                process.kill()
+                process.wait()
+        if expired.is_set():
+            raise RenderError(f"Blender did not finish within {timeout} s ({' '.join(command)})")
+        stderr.seek(0)
+        errors = stderr.read()
+    if returncode != 0:
+        tail = (errors.strip() or "".join(stdout).strip())[-STDERR_TAIL:]
+        raise RenderError(f"Blender failed (exit status {returncode}, "
                           f"{' '.join(command)}):\n{tail}")
     missing = [f["output"] for f in frames if not Path(f["output"]).is_file()]
     if missing:
@@ -277,7 +307,8 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
                   out_dir: str | os.PathLike[str] | None = None,
                   camera: Camera | str | None = None, *, environment: str = "studio",
                   backdrop: float = BACKDROP, exposure: float = DEFAULT_EXPOSURE,
-                  denoise: bool = True, timeout: float | None = None) -> list[Path]:
+                  denoise: bool = True, timeout: float | None = None,
+                  progress: Callable[[int, int], None] | None = None) -> list[Path]:
     """Render frames of a run folder with Blender Cycles; returns the PNG paths.
 
     Args:
@@ -291,6 +322,7 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
             fitted to the first rendered frame; or the strings of ``lamella render --camera``
             ("orbit": a turntable over the rendered frames, or "x,y,z" in m).
         environment, backdrop, exposure, denoise, timeout: as in ``render_meshes``.
+        progress: called with (frames written, frames to write) as Blender writes each image.
 
     The film mesh of each frame is ``film_mesh(positions, normals, 3 sqrt(median area))``;
     the thickness is the frames' ``thickness_nm`` (else ``thickness`` in m times 1e9). A
@@ -358,7 +390,7 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
             jobs.append(job)
             pairs.append((png, out / png.name))
         _run_job(work, jobs, size, samples, work / "scene.blend", environment, backdrop,
-                 exposure, denoise, timeout, folder)
+                 exposure, denoise, timeout, folder, progress)
         pairs.append((work / "scene.blend", out / "scene.blend"))
         _publish(work, pairs)
     finally:
