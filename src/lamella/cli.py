@@ -90,13 +90,34 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _scenes(_: argparse.Namespace) -> int:
+def _scenes(args: argparse.Namespace) -> int:
+    from lamella.io.atomic import atomic_write_text
     from lamella.scene import load_scene, preset_names
+    from lamella.scene.load import preset_path
 
+    if args.export:
+        name, target = args.export
+        source = preset_path(name)  # SceneError (exit 2) naming the presets
+        path = Path(target)
+        if path.exists():
+            raise BadInput(f"{path}: exists; --export writes a new file (remove it or choose "
+                           "another name)")
+        if not path.parent.is_dir():
+            raise BadInput(f"{path}: the folder {path.parent} does not exist")
+        atomic_write_text(path, source.read_text(encoding="utf-8"))
+        print(f"lamella: preset {name!r} copied to {path}; run it with 'lamella run {path}'")
+        return EXIT_OK
+    rows = []
     for name in preset_names():
         info = load_scene(name).scene
-        status = "" if info.status == "complete" else f" [{info.status}]"
-        print(f"{name:32s} {info.description}{status}")
+        rows.append({"name": name, "description": info.description, "status": info.status,
+                     "paper_figure": info.paper_figure})
+    if args.json:
+        print(json.dumps(rows, indent=1))
+        return EXIT_OK
+    for row in rows:
+        status = "" if row["status"] == "complete" else f" [{row['status']}]"
+        print(f"{row['name']:32s} {row['description']}{status}")
     return EXIT_OK
 
 
@@ -134,6 +155,18 @@ def _info(args: argparse.Namespace) -> int:
         raise BadInput(f"{folder}: not a readable run folder: {exc}") from None
     frames = record["frames"]
     last = frames[-1] if frames else {}
+    count = len(list((folder / "frames").glob("*.vtp")))
+    layers = len(list((folder / "frames").glob("film_[0-9]*.usdc")))
+    if args.json:
+        print(json.dumps({
+            "run_folder": str(folder), "scene": record["scene"]["scene"]["name"],
+            "scene_source": record.get("scene_source", ""), "status": record["status"],
+            "lamella_version": record["lamella_version"], "frames": len(frames),
+            "last_frame": last.get("frame"), "time_s": last.get("time"),
+            "steps": last.get("steps"), "particles": last.get("particle_count"),
+            "checkpoints": record["checkpoints"], "vtp_files": count, "usd_layers": layers,
+        }, indent=1))
+        return EXIT_OK
     print(f"run folder {folder}")
     print(f"  scene        {record['scene']['scene']['name']} ({record.get('scene_source', '')})")
     print(f"  status       {record['status']}, lamella {record['lamella_version']}")
@@ -141,8 +174,6 @@ def _info(args: argparse.Namespace) -> int:
           f"{last.get('steps')} steps")
     print(f"  particles    {last.get('particle_count')}")
     print(f"  checkpoints  {record['checkpoints']}")
-    count = len(list((folder / "frames").glob("*.vtp")))
-    layers = len(list((folder / "frames").glob("film_[0-9]*.usdc")))
     print(f"  files        film.pvd, film.usdc, frames/*.vtp ({count}), frames/film_*.usdc "
           f"({layers}), run.json")
     return EXIT_OK
@@ -236,7 +267,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--diagnostics", action="store_true", help="a diagnostics line per frame")
     run.set_defaults(handler=_run)
 
-    commands.add_parser("scenes", help="list the presets").set_defaults(handler=_scenes)
+    scenes = commands.add_parser("scenes", help="list the presets, or copy one to a file")
+    scenes.add_argument("--json", action="store_true", help="the list as JSON")
+    scenes.add_argument("--export", nargs=2, metavar=("NAME", "FILE"),
+                        help="copy preset NAME to a new scene file FILE to edit")
+    scenes.set_defaults(handler=_scenes)
     commands.add_parser("schema", help="print the scene JSON Schema").set_defaults(
         handler=_schema)
     validate = commands.add_parser("validate", help="check a scene file")
@@ -245,6 +280,7 @@ def build_parser() -> argparse.ArgumentParser:
     validate.set_defaults(handler=_validate)
     info = commands.add_parser("info", help="what a run folder holds")
     info.add_argument("run_dir")
+    info.add_argument("--json", action="store_true", help="the summary as JSON")
     info.set_defaults(handler=_info)
     render = commands.add_parser("render", help="preview images and a video of a run folder")
     render.add_argument("run_dir")

@@ -76,3 +76,26 @@ def test_render_with_cycles_from_the_command_line(tmp_path):
     image = tmp_path / "run" / "render_cycles" / "frame_00001.png"
     assert Image.open(image).size == (64, 48)
     assert (tmp_path / "run" / "render_cycles" / "scene.blend").stat().st_size > 0
+
+
+def test_scenes_as_json_and_export(tmp_path, capsys, monkeypatch):
+    import json
+
+    from lamella.scene import preset_names
+    from lamella.scene.load import preset_path
+
+    assert main(["scenes", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["name"] for r in rows] == preset_names()
+    assert all(r["description"] and r["status"] for r in rows)
+    monkeypatch.chdir(tmp_path)
+    assert main(["scenes", "--export", "marangoni", "my_scene.toml"]) == 0
+    assert (tmp_path / "my_scene.toml").read_text() == preset_path("marangoni").read_text()
+    assert main(["validate", "my_scene.toml"]) == 0
+    capsys.readouterr()
+    assert main(["scenes", "--export", "marangoni", "my_scene.toml"]) == 2  # never overwrites
+    assert "exists" in capsys.readouterr().err
+    assert main(["scenes", "--export", "marangon", "other.toml"]) == 2
+    assert "did you mean 'marangoni'" in capsys.readouterr().err
+    assert not (tmp_path / "other.toml").exists()
+    assert main(["scenes", "--export", "marangoni", "missing/x.toml"]) == 2

@@ -212,4 +212,12 @@ def test_scenes_schema_validate_info(tmp_path, capsys):
     assert cli("--frames", "1", "--out", str(tmp_path / "run")) == 0
     assert main(["info", str(tmp_path / "run")]) == 0
     assert "frames" in capsys.readouterr().out
+    assert main(["info", str(tmp_path / "run"), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    record = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert summary["scene"] == "oscillating_bubble" and summary["status"] == "complete"
+    assert summary["frames"] == 2 and summary["last_frame"] == 1
+    assert summary["particles"] == record["frames"][-1]["particle_count"]
+    assert summary["time_s"] == record["frames"][-1]["time"]
+    assert summary["checkpoints"] == record["checkpoints"]
     assert main(["info", str(tmp_path)]) == 2
