@@ -147,6 +147,25 @@ def test_normals_are_marked_and_compression_pays(tmp_path: Path) -> None:
         write_vtp(tmp_path / "c.vtp", positions, point_data, normals="thickness")
 
 
+@pytest.mark.parametrize("compress", [True, False])
+def test_data_ending_in_blank_bytes_read_back(tmp_path: Path, compress: bool) -> None:
+    """The appended block's last bytes (the points', without vertex cells) may be those of a
+    newline or a space; they are data, not the file's layout."""
+    blank_endings = 0
+    for seed in range(300):  # compressed: the zlib checksum's last byte varies with the data
+        positions = np.random.default_rng(seed).random((5, 3))
+        positions.view(np.uint8)[-1] = 0x0A  # raw: the last byte is a newline's
+        path = tmp_path / "f.vtp"
+        write_vtp(path, positions, {}, verts=False, compress=compress)
+        data = path.read_bytes()
+        last = data[data.rindex(b"\n  </AppendedData>") - 1]
+        if last in b" \n":
+            blank_endings += 1
+            np.testing.assert_array_equal(read_vtp(path)[0], positions)
+            assert _vtk_read(path).GetNumberOfPoints() == 5
+    assert blank_endings > 0  # the case was met
+
+
 def _legacy_array(vtk_type: str, name: str, array: np.ndarray, extra: str = "") -> str:
     raw = np.ascontiguousarray(array).tobytes()
     data = base64.b64encode(struct.pack("<Q", len(raw)) + raw).decode("ascii")

@@ -450,7 +450,8 @@ def _parse_with_data(path: Path, file_type: str) -> tuple[ET.Element, _Data]:
         end = text.rfind(b"</AppendedData>")
         if mark < 0 or end < mark:
             raise ValueError(f"{path}: <AppendedData> is damaged (no '_' or no end tag)")
-        appended = text[mark + 1:end].rstrip(b"\n ")
+        appended = text[mark + 1:end]  # (with the writer's trailing newline: each read is
+        # sized by its header, and stripping could cut data that ends in a blank's byte)
         text = text[:start] + b"</VTKFile>"
     try:
         root = ET.fromstring(text)
