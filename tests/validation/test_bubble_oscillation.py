@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from conftest import (
     BUBBLE_RADIUS,
+    BUBBLE_SPACING,
     ELASTICITY,
     PARAMS,
     TENSION,
@@ -39,15 +40,22 @@ def test_coupled_modes_reduce_to_the_membrane_formula_without_elasticity():
     assert abs(low - 421.6) < 0.1 and abs(high - 894.4) < 0.1
 
 
-def eigenmode_bubble(mode, air_mass, amplitude=1e-4):
-    """A bubble displaced along eigenmode ``mode`` (0 low, 1 high), at rest, with its surfactant
-    carried from the undisplaced sphere (so the stretch dilutes it as in the mode)."""
+def eigenmode(mode, air_mass=0.0):
+    """omega (rad/s) and the shape (w, v), w = 1, of coupled l = 2 mode ``mode`` (0 low, 1 high)
+    of the validation bubble."""
     omegas, vectors = coupled_l2_frequencies(BUBBLE_RADIUS, TENSION, ELASTICITY, FILM_MASS,
                                              air_mass)
     w, v = vectors[:, mode] / vectors[0, mode]
-    state = soap_bubble()
+    return omegas[mode], w, v
+
+
+def eigenmode_bubble(mode, air_mass, amplitude=1e-4, spacing=BUBBLE_SPACING):
+    """A bubble displaced along eigenmode ``mode`` (0 low, 1 high), at rest, with its surfactant
+    carried from the undisplaced sphere (so the stretch dilutes it as in the mode)."""
+    omega, w, v = eigenmode(mode, air_mass)
+    state = soap_bubble(spacing)
     state.positions = state.positions + shape_mode_displacement(state.positions, w, v, amplitude)
-    return state, omegas[mode]
+    return state, omega
 
 
 @pytest.mark.parametrize(
@@ -80,19 +88,16 @@ def test_viscosity_damps_the_high_mode_at_the_rate_of_its_stress():
     motion) damps the l = 2 high mode at the rate of the continuum stress. The scheme's own
     drift of the mode's energy (it grows here; docs/design/dynamics.md, In-plane waves) is the
     same with and without viscosity, so the difference of the two runs is the viscous rate."""
-    spacing = BUBBLE_RADIUS / 10  # R / dx = 10: 1.3k particles
-    omegas, vectors = coupled_l2_frequencies(BUBBLE_RADIUS, TENSION, ELASTICITY, FILM_MASS)
-    w, v = vectors[:, 1] / vectors[0, 1]
+    omega, w, v = eigenmode(1)
     rates = {}
     for viscosity in (0.0, PARAMS.viscosity):
-        state = soap_bubble(spacing)
-        state.positions = state.positions + shape_mode_displacement(state.positions, w, v, 1e-4)
+        state, _ = eigenmode_bubble(1, 0.0, spacing=BUBBLE_RADIUS / 10)  # R / dx = 10: 1.3k
         sim = Simulation(state, PARAMS.replace(viscosity=viscosity),
                          terms=default_terms(Hyperviscosity(factor=0.0)), enclosed="all")
         times, energy = [], []
-        while sim.time < 40 * 2 * np.pi / omegas[1]:
+        while sim.time < 40 * 2 * np.pi / omega:
             times.append(sim.time)
-            energy.append(l2_energy(sim.state.positions, sim.state.velocities, omegas[1]))
+            energy.append(l2_energy(sim.state.positions, sim.state.velocities, omega))
             sim.step()
         rates[viscosity] = -0.5 * np.polyfit(times, np.log(energy), 1)[0]
     measured = rates[PARAMS.viscosity] - rates[0.0]

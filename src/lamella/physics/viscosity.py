@@ -43,9 +43,7 @@ from lamella.backends.numba.operators import central_exchange, exchange_rate
 from lamella.surface import PointSurface
 
 __all__ = ["HYPERVISCOUS_SCALE", "VISCOUS_CEILING", "central_rate", "hyperviscous_change",
-           "limits",
-           "stress_divergence",
-           "trouton_acceleration", "viscous_time_step"]
+           "limits", "stress_divergence", "trouton_acceleration", "viscous_time_step"]
 
 CENTRAL_FACTOR = 4.0  # d + 2 in two dimensions: C -> LB + 2 grad div
 HYPERVISCOUS_SCALE = 1.0 / 9.0  # alpha = eps (dx / pi)^4 / 9: C^2 -> 9 k^4 on compression
