@@ -4,6 +4,7 @@ processes beside it (issue #13, item 2; docs/design/runs.md, Threads). Each case
 process, because the OpenMP runtime reads the policy once. JSON lines to stdout and ``--out``.
 
     python benchmarks/threads_under_load.py --scene oscillating_bubble --load 2
+    python benchmarks/threads_under_load.py --sizes 300 1000 3000 --steps 60
 """
 
 from __future__ import annotations
@@ -16,9 +17,16 @@ import sys
 
 CASE = """
 import json, statistics, sys, time
-from lamella.scene import load_scene
-from lamella.scene.builders import prepare_simulation
-sim = prepare_simulation(load_scene(sys.argv[1]))
+if sys.argv[1].isdigit():  # a bubble of that many particles with its gas (bench_step's)
+    sys.path.insert(0, sys.argv[3])
+    from bench_step import bubble
+    from lamella.params import FilmParameters
+    from lamella.solver import Simulation
+    sim = Simulation(bubble(int(sys.argv[1])), FilmParameters(), enclosed="all")
+else:
+    from lamella.scene import load_scene
+    from lamella.scene.builders import prepare_simulation
+    sim = prepare_simulation(load_scene(sys.argv[1]))
 for _ in range(10):
     sim.step()
 times = []
@@ -32,7 +40,8 @@ print(json.dumps({"particles": sim.state.count, "median_ms": 1e3 * statistics.me
 
 def case(scene: str, steps: int, threads: int, policy: str) -> dict:
     env = dict(os.environ, NUMBA_NUM_THREADS=str(threads), OMP_WAIT_POLICY=policy)
-    done = subprocess.run([sys.executable, "-c", CASE, scene, str(steps)], env=env,
+    done = subprocess.run([sys.executable, "-c", CASE, scene, str(steps),
+                           os.path.dirname(os.path.abspath(__file__))], env=env,
                           capture_output=True, text=True, check=True)
     return json.loads(done.stdout.splitlines()[-1])
 
@@ -42,9 +51,22 @@ def main() -> None:
     parser.add_argument("--scene", default="oscillating_bubble")
     parser.add_argument("--steps", type=int, default=100)
     parser.add_argument("--load", type=int, default=2, help="busy processes beside the runs")
+    parser.add_argument("--sizes", type=int, nargs="*", help="instead: 1 against 2 threads "
+                        "(passive) on a quiet machine for bubbles of these particle counts")
     parser.add_argument("--out", help="JSON file")
     args = parser.parse_args()
     records = []
+    if args.sizes:
+        for count in args.sizes:
+            for threads in (1, 2):
+                record = {"bubble_particles": count, "threads": threads,
+                          **case(str(count), args.steps, threads, "PASSIVE")}
+                print(json.dumps(record), flush=True)
+                records.append(record)
+        if args.out:
+            with open(args.out, "w") as handle:
+                json.dump(records, handle, indent=1)
+        return
     for load in (0, args.load):
         busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
                 for _ in range(load)]
