@@ -7,7 +7,10 @@ Each preset runs ``--frames`` + 1 frames into a temporary run folder with
 ``lamella.runner.run``; the frames after the first are timed whole (steps, files, checkpoints,
 run.json), ``step_per_frame_s`` is the solver's stage time in them and ``output_share`` the
 rest's share of the wall time. ``frame_bytes_per_particle`` is the size of the
-last ``frames/frame_NNNNN.vtp`` over the particle count.
+last ``frames/frame_NNNNN.vtp`` over the particle count. ``--writers PRESET`` times each
+writer (and the film mesh they share) on a few frames of one preset instead.
+
+    python benchmarks/bench_presets.py --writers oscillating_bubble --frames 4
 """
 
 from __future__ import annotations
@@ -47,13 +50,54 @@ def measure(name: str, frames: int) -> dict:
             "run_folder_bytes": total}
 
 
+def writer_costs(name: str, frames: int) -> dict:
+    """Per writer (and the film mesh they share), the median seconds per frame on ``frames``
+    frames of preset ``name`` (5 steps apart), written into a temporary folder."""
+    import statistics
+
+    from lamella.io.recorder import Recorder
+    from lamella.runner import frame_view
+    from lamella.scene import load_scene
+    from lamella.scene.builders import prepare_simulation
+
+    scene = load_scene(name)
+    sim = prepare_simulation(scene)
+    times: dict[str, list[float]] = {}
+    with tempfile.TemporaryDirectory() as folder:
+        out = Path(folder)
+        (out / "frames").mkdir()
+        recorder = Recorder(scene.output).open(out, False)
+        for frame in range(frames):
+            for _ in range(5):
+                sim.step()
+            view = frame_view(sim, scene.output.mesh)
+            start = time.perf_counter()
+            view.triangles  # noqa: B018 (the mesh, computed once and shared by the writers)
+            times.setdefault("film_mesh", []).append(time.perf_counter() - start)
+            for writer in recorder.writers:
+                start = time.perf_counter()
+                writer.write_frame(frame, view)
+                times.setdefault(type(writer).__name__, []).append(time.perf_counter() - start)
+        recorder.close()
+    return {key: statistics.median(value) for key, value in times.items()}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=3)
     parser.add_argument("--presets", nargs="*", help="default: every preset")
+    parser.add_argument("--writers", metavar="PRESET", help="instead: each writer's cost per "
+                        "frame on this preset")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args()
     from lamella.scene import preset_names
+
+    if args.writers:
+        costs = writer_costs(args.writers, max(args.frames, 3))
+        for key, seconds in costs.items():
+            print(f"{key:20s} {seconds * 1e3:6.1f} ms a frame")
+        write_report("bench_presets", args.out, writers={args.writers: costs})
+        return
 
     rows = []
     for name in args.presets or preset_names():
