@@ -1,10 +1,10 @@
 """Droplets: liquid that has left the film, as a separate set of lumped spherical drops.
 
 Each droplet is one sphere of liquid (volume V, radius r = (3 V / (4 pi))^(1/3)) that moves with
-one velocity: gravity, scene forces and the air's drag act on it, two droplets that touch
-(|x_i - x_j| < r_i + r_j) coalesce into one, and a droplet that touches the film merges back
-into it. Coalescence and merging conserve volume, surfactant and momentum exactly (sums, and
-the mass-weighted mean velocity).
+one velocity: gravity (turning, if the scene turns it) and the air's drag act on it (scene forces
+act on the film only), two droplets that touch (|x_i - x_j| < r_i + r_j) coalesce into one, and
+a droplet that touches the film merges back into it. Coalescence and merging conserve volume,
+surfactant and momentum exactly (sums, and the mass-weighted mean velocity).
 
 Why lumped drops and not a resolved 3-D SPH fluid (docs/design/topology.md): a film particle of
 a 500 nm film at 0.3-0.7 mm spacing holds 4e-14 to 2e-13 m^3 of liquid, a sphere of 20-40 um

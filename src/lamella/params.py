@@ -54,7 +54,15 @@ class FilmParameters:
                                            "surfactant.")
     gravity: tuple[float, float, float] | np.ndarray = parameter(
         (0.0, 0.0, 0.0), unit="m/s^2", scene="forces.gravity",
-        description="Gravity, e.g. (0, 0, -9.81).")
+        description="Gravity, e.g. (0, 0, -9.81); at time t it is turned by "
+        "gravity_rotation_rate x t about gravity_rotation_axis.")
+    gravity_rotation_rate: float = parameter(
+        0.0, unit="rad/s", scene="forces.gravity_rotation_rate",
+        description="Rate at which gravity turns about gravity_rotation_axis (right-handed; 0: "
+        "fixed gravity), e.g. 2 pi / 2 s for a film in a frame turned once every 2 s.")
+    gravity_rotation_axis: tuple[float, float, float] | np.ndarray = parameter(
+        (0.0, 0.0, 1.0), unit="-", scene="forces.gravity_rotation_axis",
+        description="Axis gravity turns about (any non-zero length).")
     air_added_mass: float = parameter(
         0.0, unit="kg/m^2", ge=0, scene="-",
         description="Air loading per film area on normal motion; for a bubble "
@@ -91,7 +99,24 @@ class FilmParameters:
         if gravity.shape != (3,) or not np.all(np.isfinite(gravity)):
             raise ValueError(f"gravity: {self.gravity!r}; allowed: three finite numbers, m/s^2")
         set_(self, "gravity", tuple(float(g) for g in gravity))
+        axis = np.asarray(self.gravity_rotation_axis, dtype=np.float64)
+        if axis.shape != (3,) or not np.all(np.isfinite(axis)) or not np.any(axis):
+            raise ValueError(f"gravity_rotation_axis: {self.gravity_rotation_axis!r}; allowed: "
+                             "three finite numbers, not all 0")
+        set_(self, "gravity_rotation_axis", tuple(float(a) for a in axis))
         check(self)
+
+    def gravity_at(self, time: float) -> np.ndarray:
+        """Gravity at ``time`` (s), (3,) m/s^2: ``gravity`` turned by gravity_rotation_rate x
+        time about gravity_rotation_axis (Rodrigues' formula)."""
+        g = np.asarray(self.gravity, dtype=np.float64)
+        angle = self.gravity_rotation_rate * time
+        if angle == 0.0:
+            return g
+        k = np.asarray(self.gravity_rotation_axis)
+        k = k / np.linalg.norm(k)
+        c, s = np.cos(angle), np.sin(angle)
+        return g * c + np.cross(k, g) * s + k * (k @ g) * (1.0 - c)
 
     def replace(self, **changes: object) -> FilmParameters:
         """A copy with some fields changed (checked again)."""

@@ -318,7 +318,7 @@ class Simulation:
         ws_next = run(geometry, model, film, step, strict=not enabled)
         film.thickness = match_volume(film.thickness, ws_next.thickness, film.volumes)
         events = dict.fromkeys(TOPOLOGY_EVENTS, 0)
-        drops = move_droplets(model, state.droplets, dt)
+        drops = move_droplets(model, state.droplets, state.clock.time, dt)
         if enabled:
             film, ws_next, drops, gases = run(change_topology, model, film, ws_next, drops,
                                               gases, step, state.clock.time, new_time, events)
@@ -345,7 +345,7 @@ class Simulation:
         the film's last particle stays as it was (``film_gone``)."""
         start = time.perf_counter()
         state = self._state
-        drops, merged = coalesce(move_droplets(self.model, state.droplets, dt))
+        drops, merged = coalesce(move_droplets(self.model, state.droplets, state.clock.time, dt))
         events = dict(state.events)
         events["droplet_coalescence"] += merged
         clock = dataclasses.replace(state.clock, time=state.clock.time + dt,

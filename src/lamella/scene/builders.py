@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from lamella import sample
+from lamella import initial, sample
 from lamella.analytic import coupled_shape_modes, shape_mode_displacement
 from lamella.boundary import (
     BoxObstacle,
@@ -48,7 +48,7 @@ from lamella.topology.params import Rupture, TopologyParameters
 
 __all__ = ["build_model", "build_parameters", "build_ruptures", "build_simulation",
            "build_state", "build_terms", "build_topology", "estimated_particles",
-           "prepare_simulation", "scene_problems"]
+           "initial_velocities", "prepare_simulation", "scene_problems"]
 
 
 def _sampled(scene: Scene) -> FilmState:
@@ -142,6 +142,14 @@ def build_state(scene: Scene) -> FilmState:
         upper = placed.positions[:, 2] > 0.0
         placed.volumes[upper] *= film.upper_thickness / film.thickness
         placed.thickness[upper] = film.upper_thickness
+    noise = film.thickness_noise
+    if noise is not None:
+        field, _ = initial.noise_field(placed.positions, noise.correlation_length, noise.seed)
+        factor = initial.thickness_factor(field, placed.volumes, noise.amplitude)
+        placed.volumes *= factor
+        placed.thickness *= factor
+    placed.velocities = initial_velocities(scene, placed.positions, placed.normals,
+                                           _moving(placed), areas)
     spot = film.surfactant_spot
     if spot is not None:
         d = np.linalg.norm(placed.positions - np.asarray(spot.center), axis=1) / spot.radius
@@ -151,6 +159,39 @@ def build_state(scene: Scene) -> FilmState:
         areas = PointSurface(placed, scene.solver.support_factor * placed.nominal_spacing).areas
         placed.surfactant_amount = concentration * areas
     return placed
+
+
+def _moving(state: FilmState) -> np.ndarray:
+    """The free film particles (not on a wire nor fixed), (N,) bool."""
+    return ~(state.has_flag(ParticleFlag.RIM) | state.has_flag(ParticleFlag.FIXED))
+
+
+def initial_velocities(scene: Scene, positions: np.ndarray, normals: np.ndarray,
+                       free: np.ndarray, areas: np.ndarray) -> np.ndarray:
+    """The film's tangential velocity at t = 0, (N, 3) m/s, from [[film.vortices]],
+    [film.random_vortices] and [film.velocity_noise] (``lamella.initial``): n x grad psi of
+    their summed stream functions, 0 on wire particles (``free`` false). ``areas`` (N,) m^2
+    weight the noise's rms speed."""
+    film = scene.film
+    gradient = np.zeros_like(positions)
+    for vortex in film.vortices:
+        gradient += initial.vortex_stream_gradient(positions, vortex.center, vortex.radius,
+                                                   vortex.circulation)
+    spec = film.random_vortices
+    if spec is not None:
+        centres, signs = initial.random_vortex_centres(positions[free], spec.count, spec.seed)
+        for centre, sign in zip(centres, signs, strict=True):
+            gradient += initial.vortex_stream_gradient(positions, centre, spec.radius,
+                                                       sign * spec.circulation)
+    velocities = initial.surface_curl(normals, gradient)
+    noise = film.velocity_noise
+    if noise is not None:
+        _, stream = initial.noise_field(positions, noise.correlation_length, noise.seed)
+        extra = initial.surface_curl(normals, stream)
+        rms = initial.weighted_rms(extra[free], areas[free])
+        velocities += extra * (noise.speed / rms if rms > 0.0 else 0.0)
+    velocities[~free] = 0.0
+    return velocities
 
 
 def _scene_value(scene: Scene, key: str):
@@ -237,6 +278,9 @@ _SIZE_KEY = {"sphere": "radius", "hemisphere": "radius", "disk": "radius", "squa
 _WIRED = ("hemisphere", "disk", "square", "catenoid")  # the kinds held by a wire
 _HOLDS_GAS = ("sphere", "ellipsoid", "hemisphere")  # a hemisphere: a half bubble on a wall
 _PERTURBED = {"l2_mode": "sphere", "square_mode": "square"}  # the kind each perturbation fits
+RESOLVED_SPACINGS = 2.0
+"""The shortest length of an initial pattern (noise correlation length, vortex core), in
+particle spacings: below it the pattern varies between neighbours."""
 
 
 def _size(g) -> float:
@@ -416,6 +460,19 @@ def _setting_problems(scene: Scene) -> list[str]:
                 problems.append(f"{key}.upper: {list(o.upper)!r} is not above lower "
                                 f"{list(o.lower)!r} in {', '.join(axes)}; allowed: upper > "
                                 "lower in every component")
+    resolved = RESOLVED_SPACINGS * g.spacing
+    film = scene.film
+    lengths = [("film.thickness_noise.correlation_length", film.thickness_noise,
+                "correlation_length"),
+               ("film.velocity_noise.correlation_length", film.velocity_noise,
+                "correlation_length"),
+               ("film.random_vortices.radius", film.random_vortices, "radius"),
+               *((f"film.vortices.{k}.radius", v, "radius") for k, v in enumerate(film.vortices))]
+    for key, spec, name in lengths:
+        if spec is not None and getattr(spec, name) < resolved:
+            problems.append(f"{key}: {getattr(spec, name)!r} m is not resolved by the "
+                            f"particles; allowed: >= {RESOLVED_SPACINGS:g} x geometry.spacing "
+                            f"= {resolved:.4g} m")
     if scene.events.ruptures and not scene.topology.enabled:
         problems.append(f"events.ruptures: {len(scene.events.ruptures)} given with "
                         "topology.enabled = false (a rupture is a topology change); allowed: "
@@ -517,8 +574,15 @@ def _particle_problems(scene: Scene, state: FilmState) -> list[str]:
         problems.append(f"topology.max_particles: {budget} is below the {state.count} particles "
                         "of the film at t = 0; allowed: >= that count (or leave it out: 4 x the "
                         "initial count)")
-    free = ~(state.has_flag(ParticleFlag.RIM) | state.has_flag(ParticleFlag.FIXED))
-    film_positions = state.positions[free]
+    noise, critical = scene.film.thickness_noise, scene.topology.critical_thickness
+    if noise is not None and scene.topology.enabled:
+        thin = int(np.count_nonzero(state.thickness[_moving(state)] < critical))
+        if thin:
+            problems.append(f"film.thickness_noise.amplitude: {noise.amplitude!r} makes {thin} "
+                            f"particles thinner than topology.critical_thickness = {critical!r} m "
+                            f"(thinnest {float(state.thickness.min()):.3g} m): they would "
+                            "rupture at once; allowed: a smaller amplitude or critical thickness")
+    film_positions = state.positions[_moving(state)]
     for k, spec in enumerate(scene.events.ruptures):
         try:
             Rupture(spec.time, spec.center, spec.radius)
@@ -620,4 +684,8 @@ def build_simulation(scene: Scene) -> Simulation:
     sim = prepare_simulation(scene)
     if scene.solver.relax_time > 0.0:
         sim.relax(scene.solver.relax_time, scene.solver.relax_damping_time)
+        # the relaxation ends at rest: the initial motion starts from the settled film
+        film, ws = sim.state, sim.workspace
+        film.velocities[:] = initial_velocities(scene, film.positions, ws.normals,
+                                                _moving(film), ws.areas)
     return sim

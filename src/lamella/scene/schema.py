@@ -129,8 +129,54 @@ class SurfactantSpot(Table):
     concentration: NonNegative = Field(description="Concentration at its centre, mol/m^2.")
 
 
+class ThicknessNoise(Table):
+    """Band-limited noise in the thickness at t = 0 (``lamella.initial``;
+    docs/design/initial_conditions.md)."""
+
+    amplitude: Annotated[float, Field(strict=True, gt=0, le=1, allow_inf_nan=False)] = Field(
+        description="Relative rms of the thickness (dimensionless; log-normal, so the thickness "
+        "stays positive; the film's liquid is unchanged).")
+    correlation_length: Positive = Field(
+        description="Correlation length l of the pattern, m (covariance exp(-r^2 / (2 l^2)); at "
+        "least 2 x geometry.spacing).")
+    seed: Annotated[int, Field(strict=True, ge=0)] = Field(0, description="Seed of the pattern.")
+
+
+class Vortex(Table):
+    """A Lamb-Oseen vortex in the film's tangential velocity at t = 0 (divergence-free)."""
+
+    center: Vector = Field(description="Centre, m (world frame; on or near the film).")
+    radius: Positive = Field(description="Core radius r_c, m (the speed peaks at 1.12 r_c; at "
+                             "least 2 x geometry.spacing).")
+    circulation: Finite = Field(description="Circulation Gamma round the core, m^2/s (> 0: "
+                                "anticlockwise seen from the side the film's normal points to).")
+
+
+class RandomVortices(Table):
+    """Lamb-Oseen vortices at random film particles, of random sense (the paper's seeded
+    vortices)."""
+
+    count: Count = Field(description="How many.")
+    radius: Positive = Field(description="Core radius of each, m (at least 2 x "
+                             "geometry.spacing).")
+    circulation: Positive = Field(description="Circulation of each, m^2/s (its sign is random).")
+    seed: Annotated[int, Field(strict=True, ge=0)] = Field(0, description="Seed of the centres "
+                                                           "and senses.")
+
+
+class VelocityNoise(Table):
+    """Band-limited divergence-free tangential velocity at t = 0: n x grad psi of a noise stream
+    function psi."""
+
+    speed: Positive = Field(description="Area-weighted rms speed over the free film, m/s.")
+    correlation_length: Positive = Field(
+        description="Correlation length l of the stream function, m (at least 2 x "
+        "geometry.spacing).")
+    seed: Annotated[int, Field(strict=True, ge=0)] = Field(0, description="Seed of the pattern.")
+
+
 class Film(Table):
-    """The liquid and the surfactant on the film at t = 0."""
+    """The film at t = 0: its liquid, its surfactant and its tangential motion."""
 
     thickness: Positive = Field(5e-7, description="Total film thickness, m.")
     upper_thickness: Positive | None = Field(
@@ -141,6 +187,13 @@ class Film(Table):
         "default linear law: gamma = 0.03 N/m, E = 0.02 N/m).")
     surfactant_spot: SurfactantSpot | None = Field(None, description="A spot of more (or less) "
                                                    "surfactant.")
+    thickness_noise: ThicknessNoise | None = Field(
+        None, description="Band-limited noise in the thickness (on top of upper_thickness).")
+    vortices: list[Vortex] = Field(default_factory=list, description="Vortices in the initial "
+                                   "tangential velocity.")
+    random_vortices: RandomVortices | None = Field(None, description="Vortices at random places.")
+    velocity_noise: VelocityNoise | None = Field(None, description="Band-limited "
+                                                 "divergence-free tangential velocity.")
 
 
 class Gas(Table):

@@ -26,14 +26,14 @@ TOPOLOGY_EVENTS = ("ruptures", "ruptured_particles", "film_to_droplet", "drips",
 """The topology event counts of ``Simulation.events`` (``diagnostics()["events"]``)."""
 
 
-def move_droplets(model: Model, drops: DropletState, dt: float) -> DropletState:
-    """The droplets after a step of ``dt`` (s): gravity, the air's drag (implicit),
-    obstacles."""
+def move_droplets(model: Model, drops: DropletState, time: float, dt: float) -> DropletState:
+    """The droplets after a step of ``dt`` (s) from ``time`` (s): gravity at ``time``, the air's
+    drag (implicit), obstacles."""
     drops = drops.copy()
     if drops.count == 0:
         return drops
     p, t = model.params, model.topology
-    drops.velocities += dt * np.asarray(p.gravity)
+    drops.velocities += dt * p.gravity_at(time)
     speed = np.sqrt((drops.velocities**2).sum(axis=1))
     drops.velocities *= drag_factor(drops.radii, speed, dt, t.air_density, t.air_viscosity,
                                     p.density)[:, None]

@@ -1,5 +1,5 @@
-"""Gravity (``FilmParameters.gravity``) and the scene forces of ``Boundaries.forces``
-(``physics.external``), evaluated at the start of the step."""
+"""Gravity (``FilmParameters.gravity_at``: fixed, or turning at a rate) and the scene forces of
+``Boundaries.forces`` (``physics.external``), evaluated at the start of the step."""
 
 from __future__ import annotations
 
@@ -18,5 +18,6 @@ class External(Term):
     name = "external"
 
     def acceleration(self, model, state, ws):
-        return external_acceleration(model.params.gravity, model.boundaries.forces,
+        return external_acceleration(model.params.gravity_at(state.clock.time),
+                                     model.boundaries.forces,
                                      state.clock.time, state.film)
