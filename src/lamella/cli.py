@@ -199,6 +199,8 @@ def _render(args: argparse.Namespace) -> int:
         start = time.perf_counter()
 
         def progress(done: int, total: int) -> None:
+            if args.quiet:
+                return
             elapsed = time.perf_counter() - start
             print(f"lamella render: {done}/{total} Cycles images, {elapsed:.0f} s, about "
                   f"{elapsed / done * (total - done):.0f} s left", file=sys.stderr, flush=True)
@@ -209,8 +211,19 @@ def _render(args: argparse.Namespace) -> int:
         return EXIT_OK
     from lamella.render.frames import render_run
 
+    start = time.perf_counter()
+
+    def preview_progress(done: int, total: int) -> None:
+        if args.quiet:
+            return
+        elapsed = time.perf_counter() - start
+        print(f"lamella render: {done}/{total} images, {elapsed:.0f} s, about "
+              f"{elapsed / done * (total - done):.0f} s left", file=sys.stderr, flush=True)
+
     paths = render_run(args.run_dir, args.frames, camera=args.camera, size=_size(args.size),
-                       color_by=args.color_by, video=args.video, out_dir=args.out)
+                       color_by=args.color_by, video=args.video, out_dir=args.out,
+                       exposure=args.exposure, supersample=args.supersample,
+                       progress=preview_progress)
     print(f"lamella: {len(paths)} images in {paths[0].parent}"
           + (f"; video {args.video}" if args.video else ""))
     return EXIT_OK
@@ -295,6 +308,13 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--engine", choices=("preview", "cycles"), default="preview",
                         help="preview (headless splats) or cycles (Blender, make blender-env)")
     render.add_argument("--samples", type=int, default=32, help="Cycles samples per pixel")
+    render.add_argument("--exposure", type=float, default=1.0,
+                        help="preview: factor on the linear light before tone mapping "
+                        "(default 1: the film's physical reflectance of the studio)")
+    render.add_argument("--supersample", type=int, default=1,
+                        help="preview: render at N x the size and average (anti-aliasing; "
+                        "1-4, default 1)")
+    render.add_argument("--quiet", action="store_true", help="no progress output")
     render.set_defaults(handler=_render)
     view = commands.add_parser("view", help="an interactive viewer of a run folder (Polyscope)")
     view.add_argument("run_dir")

@@ -18,7 +18,13 @@ import numpy as np
 
 from lamella.io.atomic import atomic_path
 from lamella.io.vtk import read_droplets_vtp, read_pvd, read_vtp
-from lamella.render.preview import AMBIENT, Camera, colorize, render_splats, view_angles
+from lamella.render.preview import (
+    DEFAULT_FILM_EXPOSURE,
+    Camera,
+    colorize,
+    render_film,
+    render_splats,
+)
 
 __all__ = ["RenderError", "check_camera", "frame_array", "frame_droplets", "inside_run",
            "interference_colors", "read_frame", "render_run", "run_frames", "scene_render"]
@@ -261,14 +267,17 @@ def _colorbar(image: np.ndarray, name: str, lo: float, hi: float) -> np.ndarray:
 def render_run(run_dir: str | Path, frames: str | None = None, *, camera: str | None = None,
                size: tuple[int, int] = (960, 540), color_by: str | None = None,
                video: str | Path | None = None, out_dir: str | Path | None = None,
-               fps: float = 25.0) -> list[Path]:
+               fps: float = 25.0, exposure: float = DEFAULT_FILM_EXPOSURE,
+               supersample: int = 1, progress=None) -> list[Path]:
     """Render frames of a run folder to PNG files (``out_dir``, default RUN_DIR/render) and,
     with ``video`` (.mp4 or .gif), a video; returns the image paths.
 
-    ``color_by``: None for the interference colour at each splat's view angle, or the name of a
-    per-particle attribute of the frames (a colour bar is drawn). RenderError for a missing run,
-    no frames, a range outside the run, an unknown attribute or a view that shows nothing; no
-    partial video is left behind.
+    ``color_by``: None for the soap-film look (``preview.render_film``: transparent film,
+    interference in reflection of a studio, ``exposure`` and ``supersample`` its settings), or
+    the name of a per-particle attribute of the frames (opaque splats and a colour bar).
+    ``progress(done, total)`` is called after each image. RenderError for a missing run, no
+    frames, a range outside the run, an unknown attribute, a bad exposure or supersampling or a
+    view that shows nothing; no partial video is left behind.
     """
     from PIL import Image
 
@@ -278,6 +287,10 @@ def render_run(run_dir: str | Path, frames: str | None = None, *, camera: str | 
     width, height = size
     if width < 16 or height < 16 or width * height > 64_000_000:
         raise RenderError(f"--size {width}x{height}: allowed: 16x16 to 8000x8000 pixels")
+    if not (isinstance(exposure, (int, float)) and math.isfinite(exposure) and exposure > 0):
+        raise RenderError(f"--exposure {exposure!r}: allowed: a finite value > 0")
+    if not (isinstance(supersample, int) and 1 <= supersample <= 4):
+        raise RenderError(f"--supersample {supersample!r}: allowed: 1, 2, 3 or 4")
     if video is not None and Path(video).suffix.lower() not in (".mp4", ".gif"):
         raise RenderError(f"--video {video}: allowed: a .mp4 or .gif file")
     data = [read_frame(entries[k][1]) for k in chosen]
@@ -298,15 +311,18 @@ def render_run(run_dir: str | Path, frames: str | None = None, *, camera: str | 
         view = cam.orbit(2 * math.pi * n / len(chosen)) if orbit else cam
         normals = frame_array(entries[k][1], point_data, "normal", 3)
         areas = frame_array(entries[k][1], point_data, "area")
+        drops = frame_droplets(entries[k][1], folder)
         if color_by is None:
-            rgb = interference_colors(frame_array(entries[k][1], point_data, "thickness"),
-                                      view_angles(positions, normals, view)) + AMBIENT
+            image, hits = render_film(positions, normals, areas,
+                                      frame_array(entries[k][1], point_data, "thickness"), view,
+                                      width, height, exposure, droplets=drops,
+                                      supersample=supersample)
         else:
             column = point_data[color_by].reshape(len(positions), -1)
             shown = np.linalg.norm(column, axis=1) if column.shape[1] > 1 else column[:, 0]
             rgb, _, _ = colorize(shown, lo, hi)
-        image, hits = render_splats(positions, normals, areas, np.clip(rgb, 0, 1), view, width,
-                                    height, droplets=frame_droplets(entries[k][1], folder))
+            image, hits = render_splats(positions, normals, areas, rgb, view, width, height,
+                                        droplets=drops)
         if hits == 0:
             raise RenderError(f"frame {k}: the camera sees no particle (camera at "
                               f"{view.position} looking at {view.target})")
@@ -318,6 +334,8 @@ def render_run(run_dir: str | Path, frames: str | None = None, *, camera: str | 
             Image.fromarray(pixels).save(tmp)
         paths.append(path)
         images.append(pixels)
+        if progress is not None:
+            progress(n + 1, len(chosen))
     if video is not None:
         write_video(Path(video), images, fps)
     return paths

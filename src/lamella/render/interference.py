@@ -31,6 +31,7 @@ __all__ = [
     "color_table",
     "film_color",
     "film_reflectance",
+    "film_reflectance_rgb",
     "film_xyz",
     "lookup_color",
     "write_paraview_colormap",
@@ -149,6 +150,16 @@ def film_xyz(thickness_m: ArrayLike, angle_rad: ArrayLike = 0.0,
         block = slice(s, s + _CHUNK)
         out[block] = _reflectance(h[block], lam, theta[block], n[block]) @ weights
     return out.reshape(*shape, 3)
+
+
+def film_reflectance_rgb(thickness_m: ArrayLike, angle_rad: ArrayLike = 0.0,
+                         n_film: ArrayLike = 1.33) -> NDArray[np.float64]:
+    """The film's reflectance of D65 light in linear sRGB, shape (..., 3), in [0, 1]: the
+    reflected XYZ (``film_xyz``, perfect reflector Y = 1) through the IEC 61966-2-1 matrix, so a
+    perfect reflector is (1, 1, 1); channels outside [0, 1] (saturated colours out of the sRGB
+    gamut) are clipped. Arguments as in ``film_xyz``. Its complement 1 - R is the light the film
+    lets through (no absorption)."""
+    return np.clip(film_xyz(thickness_m, angle_rad, n_film) @ _XYZ_TO_SRGB.T, 0.0, 1.0)
 
 
 def _xyz_to_srgb(xyz: NDArray, exposure: float) -> NDArray[np.float64]:

@@ -24,9 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lamella.backends.numba.preview import raster_spheres, raster_splats
+from lamella.backends.numba.preview import raster_layer, raster_spheres, raster_splats
 
-__all__ = ["DROPLET_COLOR", "Camera", "colorize", "render_splats"]
+__all__ = ["DEFAULT_FILM_EXPOSURE", "DROPLET_COLOR", "Camera", "colorize", "render_film",
+           "render_splats", "studio_radiance"]
 
 SPLAT_SCALE = 0.8  # splat radius per sqrt(particle area): covers a jittered lattice
 BACKGROUND = (0.02, 0.025, 0.035)  # linear-ish dark blue-grey
@@ -140,3 +141,172 @@ def render_splats(positions: np.ndarray, normals: np.ndarray, areas: np.ndarray,
                        np.array(DROPLET_COLOR), np.array(_DROPLET_LIGHT), eye, right, up,
                        forward, focal, MIN_DROPLET_PIXELS, width, height, image, depth, hits)
     return np.clip(image, 0.0, 1.0), int(hits[0])
+
+
+# --- the soap-film look: layered, transparent, lit by a studio ----------------------------------
+
+FILM_SPLAT_SCALE = 1.2  # wider than SPLAT_SCALE: overlapping splats blend into a smooth normal
+DEFAULT_FILM_EXPOSURE = 1.0
+"""Default exposure of ``render_film`` (dimensionless factor on the linear radiance before tone
+mapping): 1 shows the studio's reflections at the film's physical reflectance."""
+
+# the studio, in the camera's frame (right, up, forward): (direction, angular radius in rad,
+# radiance) of each light; everything in linear sRGB radiance, white = 1
+_SOFT_BOX = ((-0.3, 0.35, -1.0), 0.95, 0.6)  # large, behind the camera, upper left
+_KEY = ((0.55, 0.75, -1.0), 0.10, 12.0)  # small and bright: the highlight
+_RIM = ((-0.9, 0.4, 0.6), 0.12, 6.0)  # behind the film, left: a glint at grazing angles
+_ROOM = 0.012  # the dark room's walls
+_OVERHEAD = (1.25, 0.3)  # an overhead soft light about the camera's up direction: (angular
+# radius in rad, radiance); what a film facing up or seen from above mirrors
+_BACK_GLOW = ((0.35, 0.25, 1.0), 0.03, 0.5)  # a glow on the wall behind the film: (direction,
+# radiance, angular width in rad)
+_LAYERS = 2  # film layers composited per pixel (a bubble's front and back)
+_LUT_STEP = 2e-9  # thickness step of the reflectance table, m
+_LUT_ANGLES = 32  # view-angle samples, 0 to 89.5 degrees
+_RGB_LUTS: dict[float, np.ndarray] = {}
+
+
+def _disk_light(directions, centre, radius, radiance):
+    c = np.asarray(centre, dtype=np.float64)
+    c /= np.linalg.norm(c)
+    angle = np.arccos(np.clip(directions @ c, -1.0, 1.0))
+    edge = np.clip((radius - angle) / (0.25 * radius) + 0.5, 0.0, 1.0)  # a soft rim
+    return radiance * edge
+
+
+def studio_radiance(directions: np.ndarray, camera: Camera) -> np.ndarray:
+    """Linear sRGB radiance (P, 3) seen along unit ``directions`` (P, 3) (world frame) in the
+    preview's studio, which is fixed to the camera: a dark room with a glow on the wall behind
+    the subject, a soft overhead light about the camera's ``up`` (what a film seen from above
+    mirrors), a large soft box behind the camera (what the film reflects where it faces the
+    camera), a small bright key light (the highlight) and a rim light behind the subject
+    (glints near the silhouette)."""
+    _, right, up, forward = camera.basis()
+    local = np.stack([directions @ right, directions @ up, directions @ forward], axis=1)
+    value = _ROOM + _disk_light(directions, camera.up, *_OVERHEAD)
+    glow, level, width = _BACK_GLOW
+    glow = np.asarray(glow) / np.linalg.norm(glow)
+    value = value + level * np.exp(-0.5 * (np.arccos(np.clip(local @ glow, -1.0, 1.0)) / width)
+                                   ** 2)
+    for centre, radius, radiance in (_SOFT_BOX, _KEY, _RIM):
+        value = value + _disk_light(local, centre, radius, radiance)
+    return np.repeat(value[:, None], 3, axis=1)
+
+
+def _reflectance_table(max_thickness: float) -> tuple[np.ndarray, np.ndarray]:
+    from lamella.render.interference import film_reflectance_rgb
+
+    top = max(3e-6, math.ceil(max_thickness / 1e-6) * 1e-6)
+    if top not in _RGB_LUTS:
+        thickness = np.arange(0.0, top + _LUT_STEP, _LUT_STEP)
+        angles = np.linspace(0.0, math.radians(89.5), _LUT_ANGLES)
+        _RGB_LUTS[top] = np.stack([film_reflectance_rgb(thickness, a) for a in angles], axis=1)
+    return _RGB_LUTS[top], np.linspace(0.0, math.radians(89.5), _LUT_ANGLES)
+
+
+def _reflectance(thickness: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Linear sRGB reflectance (P, 3), bilinear in the table of ``film_reflectance_rgb``."""
+    table, grid = _reflectance_table(float(thickness.max()) if thickness.size else 0.0)
+    x = np.clip(thickness / _LUT_STEP, 0, table.shape[0] - 1.000001)
+    y = np.clip(angles / grid[-1] * (len(grid) - 1), 0, len(grid) - 1.000001)
+    i, j = x.astype(int), y.astype(int)
+    fx, fy = (x - i)[:, None], (y - j)[:, None]
+    return ((1 - fx) * (1 - fy) * table[i, j] + fx * (1 - fy) * table[i + 1, j]
+            + (1 - fx) * fy * table[i, j + 1] + fx * fy * table[i + 1, j + 1])
+
+
+def _encode(linear: np.ndarray, exposure: float) -> np.ndarray:
+    """Tone map 1 - exp(-exposure x) (linear for dim light, no clipping of highlights' hue to
+    white until it saturates) and the sRGB transfer function; in [0, 1]."""
+    mapped = -np.expm1(-exposure * np.maximum(linear, 0.0))
+    return np.where(mapped <= 0.0031308, 12.92 * mapped, 1.055 * mapped ** (1 / 2.4) - 0.055)
+
+
+def _decode(srgb: np.ndarray) -> np.ndarray:
+    return np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+
+
+def render_film(positions: np.ndarray, normals: np.ndarray, areas: np.ndarray,
+                thickness: np.ndarray, camera: Camera, width: int = 960, height: int = 540,
+                exposure: float = DEFAULT_FILM_EXPOSURE, splat_scale: float = FILM_SPLAT_SCALE,
+                droplets: tuple[np.ndarray, np.ndarray] | None = None, supersample: int = 2,
+                ) -> tuple[np.ndarray, int]:
+    """The film as a soap film: an sRGB image (height, width, 3) in [0, 1] and the number of
+    pixels the film covers (0: the camera sees nothing).
+
+    Each pixel composites up to two film layers front to back (a bubble's near and far side),
+    each a continuous surface blended from the splats within two splat radii of its nearest hit
+    (weights (1 - q)^2; the thickness and the normal are blended, then shaded per pixel): the
+    colour is R_1 L(r_1) + (1 - R_1) (R_2 L(r_2) + (1 - R_2) L_behind), with R_k the film's
+    reflectance in linear sRGB at its thickness and view angle (``film_reflectance_rgb``, Airy
+    with Fresnel: 0 for a black film, about 8 % at normal incidence, towards 1 at grazing),
+    L(r_k) the studio's radiance along the mirror direction (``studio_radiance``) and
+    L_behind what lies behind (a droplet, or the studio). Droplets are water-coloured shaded
+    spheres, seen through the film. Rendered at ``supersample`` times the size and averaged down
+    in linear light (anti-aliasing), then ``exposure`` and ``_encode``'s tone map.
+
+    Args: positions (N, 3) m; normals (N, 3); areas (N,) m^2; thickness (N,) m; camera; width,
+    height in pixels; exposure > 0; droplets: None or (centres (M, 3) m, radii (M,) m).
+    """
+    if width < 1 or height < 1:
+        raise ValueError(f"size: {width}x{height}; allowed: at least 1x1 pixels")
+    if not (exposure > 0.0 and math.isfinite(exposure)):
+        raise ValueError(f"exposure: {exposure!r}; allowed: a finite value > 0")
+    if supersample < 1:
+        raise ValueError(f"supersample: {supersample!r}; allowed: >= 1")
+    big_w, big_h = width * supersample, height * supersample
+    eye, right, up, forward = camera.basis()
+    focal = 0.5 * big_h / math.tan(math.radians(camera.fov_deg) / 2)
+    x = np.ascontiguousarray(positions, dtype=np.float64)
+    n = np.ascontiguousarray(normals, dtype=np.float64)
+    radii = splat_scale * np.sqrt(np.asarray(areas, dtype=np.float64))
+    values = np.ascontiguousarray(np.asarray(thickness, dtype=np.float64).reshape(-1, 1))
+    # each pixel's ray, world frame
+    px = (np.arange(big_w) + 0.5 - 0.5 * big_w) / focal
+    py = -(np.arange(big_h) + 0.5 - 0.5 * big_h) / focal
+    rays = forward + px[None, :, None] * right + py[:, None, None] * up
+    rays = (rays / np.linalg.norm(rays, axis=2)[:, :, None]).reshape(-1, 3)
+    behind = studio_radiance(rays, camera)
+    front = np.full((big_h, big_w), -np.inf)
+    layers = []
+    for _ in range(_LAYERS):
+        depth = np.full((big_h, big_w), np.inf)
+        accum = np.zeros((big_h, big_w, 5))
+        for mode in (0, 1):
+            raster_layer(x, n, radii, values, eye, right, up, forward, focal, big_w, big_h,
+                         front, depth, accum, mode)
+        layers.append((depth.reshape(-1), accum.reshape(-1, 5)))  # depth: along forward, m
+        front = depth
+    covered = layers[0][1][:, 0] > 0.0
+    hits = int(np.count_nonzero(covered.reshape(big_h, big_w)[::supersample, ::supersample]))
+    drop_depth = np.full(big_h * big_w, np.inf)
+    if droplets is not None and len(droplets[0]):
+        centres, drop_radii = droplets
+        drop_image = np.zeros((big_h, big_w, 3))
+        drop_z = np.full((big_h, big_w), np.inf)
+        drop_hits = np.zeros(1, dtype=np.int64)
+        raster_spheres(np.ascontiguousarray(centres, dtype=np.float64).reshape(-1, 3),
+                       np.ascontiguousarray(drop_radii, dtype=np.float64).reshape(-1),
+                       np.array(DROPLET_COLOR), np.array(_DROPLET_LIGHT), eye, right, up,
+                       forward, focal, MIN_DROPLET_PIXELS * supersample, big_w, big_h,
+                       drop_image, drop_z, drop_hits)
+        hits += int(drop_hits[0]) // (supersample * supersample)
+        drop_depth = drop_z.reshape(-1)
+        seen = np.isfinite(drop_depth)
+        behind[seen] = _decode(drop_image.reshape(-1, 3)[seen])
+    colour = behind
+    for depth, accum in reversed(layers):
+        on = (accum[:, 0] > 0.0) & (depth < drop_depth)
+        if not on.any():
+            continue
+        weight = accum[on, 0]
+        normal = accum[on, 1:4]
+        normal /= np.maximum(np.linalg.norm(normal, axis=1), 1e-300)[:, None]
+        h = accum[on, 4] / weight
+        ray = rays[on]
+        cosine = np.clip(-np.einsum("ij,ij->i", ray, normal), 0.0, 1.0)
+        mirror = ray + 2.0 * cosine[:, None] * normal
+        reflect = _reflectance(h, np.arccos(cosine))
+        colour[on] = reflect * studio_radiance(mirror, camera) + (1.0 - reflect) * colour[on]
+    colour = colour.reshape(height, supersample, width, supersample, 3).mean(axis=(1, 3))
+    return np.clip(_encode(colour, exposure), 0.0, 1.0), hits

@@ -111,3 +111,70 @@ def raster_spheres(centres, radii, color, light, eye, right, up, forward, focal,
                 for k in range(3):
                     image[v, u, k] = min(1.0, color[k] * shade + 0.6 * highlight)
                 hits[0] += 1
+
+
+@njit(cache=True)
+def raster_layer(positions, normals, radii, values, eye, right, up, forward, focal, width, height,
+                 front, depth, accum, mode):
+    """One pass of the layered splat renderer (``lamella.render.preview.render_film``) over the
+    oriented disks (``positions`` (N, 3) m, ``normals`` (N, 3), ``radii`` (N,) m, ``values``
+    (N, m)). A hit of splat i at ray depth t (m) belongs to the layer behind ``front`` (height,
+    width; -inf for the first layer) if t > front + 2 r_i. ``mode`` 0: ``depth`` (height, width)
+    becomes the nearest such hit; ``mode`` 1: the hits within 2 r_i behind ``depth`` add
+    w = (1 - q)^2 + 1e-3 (q = (distance from the splat's centre / r_i)^2) times [1, n, values]
+    to ``accum`` (height, width, 4 + m), n the splat's normal turned towards the camera."""
+    cx = 0.5 * width
+    cy = 0.5 * height
+    m = values.shape[1]
+    for i in range(positions.shape[0]):
+        dx = positions[i, 0] - eye[0]
+        dy = positions[i, 1] - eye[1]
+        dz = positions[i, 2] - eye[2]
+        z = dx * forward[0] + dy * forward[1] + dz * forward[2]
+        if z <= radii[i]:
+            continue
+        x = dx * right[0] + dy * right[1] + dz * right[2]
+        y = dx * up[0] + dy * up[1] + dz * up[2]
+        u0 = cx + focal * x / z
+        v0 = cy - focal * y / z
+        reach = 1.2 * focal * radii[i] / (z - radii[i]) + 1.0
+        umin = max(0, int(u0 - reach))
+        umax = min(width - 1, int(u0 + reach))
+        vmin = max(0, int(v0 - reach))
+        vmax = min(height - 1, int(v0 + reach))
+        if umin > umax or vmin > vmax:
+            continue
+        nd = normals[i, 0] * dx + normals[i, 1] * dy + normals[i, 2] * dz  # n . (p - eye)
+        facing = -1.0 if nd > 0.0 else 1.0  # turns n towards the camera
+        r2 = radii[i] * radii[i]
+        slack = 2.0 * radii[i]
+        for v in range(vmin, vmax + 1):
+            for u in range(umin, umax + 1):
+                px = (u + 0.5 - cx) / focal
+                py = -(v + 0.5 - cy) / focal
+                rx = forward[0] + px * right[0] + py * up[0]
+                ry = forward[1] + px * right[1] + py * up[1]
+                rz = forward[2] + px * right[2] + py * up[2]
+                nr = normals[i, 0] * rx + normals[i, 1] * ry + normals[i, 2] * rz
+                if abs(nr) < 1e-12:
+                    continue
+                t = nd / nr
+                if t <= 0.0 or t <= front[v, u] + slack:
+                    continue
+                hx = t * rx - dx
+                hy = t * ry - dy
+                hz = t * rz - dz
+                q = (hx * hx + hy * hy + hz * hz) / r2
+                if q > 1.0:
+                    continue
+                if mode == 0:
+                    if t < depth[v, u]:
+                        depth[v, u] = t
+                elif t <= depth[v, u] + slack:
+                    w = (1.0 - q) * (1.0 - q) + 1e-3
+                    accum[v, u, 0] += w
+                    accum[v, u, 1] += w * facing * normals[i, 0]
+                    accum[v, u, 2] += w * facing * normals[i, 1]
+                    accum[v, u, 3] += w * facing * normals[i, 2]
+                    for k in range(m):
+                        accum[v, u, 4 + k] += w * values[i, k]
