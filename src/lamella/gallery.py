@@ -30,7 +30,7 @@ FRAMES = {  # the frame that shows a preset's topology event, where it is not th
 }
 
 
-def make_gallery(out_dir: Path, frames: int = 20, size: tuple[int, int] = (480, 270),
+def make_gallery(out_dir: Path, frames: int = 20, size: tuple[int, int] = (1280, 720),
                  names: tuple[str, ...] = PRESETS) -> list:
     """Run each preset of ``names`` for ``frames`` frames (or its entry in ``FRAMES``) and write
     ``out_dir/NAME.png``; returns the paths."""

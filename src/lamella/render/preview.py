@@ -174,22 +174,25 @@ def _disk_light(directions, centre, radius, radiance):
     return radiance * edge
 
 
-def studio_radiance(directions: np.ndarray, camera: Camera) -> np.ndarray:
+def studio_radiance(directions: np.ndarray, camera: Camera, lights: bool = True) -> np.ndarray:
     """Linear sRGB radiance (P, 3) seen along unit ``directions`` (P, 3) (world frame) in the
     preview's studio, which is fixed to the camera: a dark room with a glow on the wall behind
     the subject, a soft overhead light about the camera's ``up`` (what a film seen from above
     mirrors), a large soft box behind the camera (what the film reflects where it faces the
     camera), a small bright key light (the highlight) and a rim light behind the subject
-    (glints near the silhouette)."""
+    (glints near the silhouette). ``lights=False``: the room alone, as the camera sees it
+    directly (the lights show only in reflections, like lights hidden from the camera in a
+    renderer)."""
     _, right, up, forward = camera.basis()
     local = np.stack([directions @ right, directions @ up, directions @ forward], axis=1)
-    value = _ROOM + _disk_light(directions, camera.up, *_OVERHEAD)
     glow, level, width = _BACK_GLOW
     glow = np.asarray(glow) / np.linalg.norm(glow)
-    value = value + level * np.exp(-0.5 * (np.arccos(np.clip(local @ glow, -1.0, 1.0)) / width)
+    value = _ROOM + level * np.exp(-0.5 * (np.arccos(np.clip(local @ glow, -1.0, 1.0)) / width)
                                    ** 2)
-    for centre, radius, radiance in (_SOFT_BOX, _KEY, _RIM):
-        value = value + _disk_light(local, centre, radius, radiance)
+    if lights:
+        value = value + _disk_light(directions, camera.up, *_OVERHEAD)
+        for centre, radius, radiance in (_SOFT_BOX, _KEY, _RIM):
+            value = value + _disk_light(local, centre, radius, radiance)
     return np.repeat(value[:, None], 3, axis=1)
 
 
@@ -241,7 +244,8 @@ def render_film(positions: np.ndarray, normals: np.ndarray, areas: np.ndarray,
     reflectance in linear sRGB at its thickness and view angle (``film_reflectance_rgb``, Airy
     with Fresnel: 0 for a black film, about 8 % at normal incidence, towards 1 at grazing),
     L(r_k) the studio's radiance along the mirror direction (``studio_radiance``) and
-    L_behind what lies behind (a droplet, or the studio). Droplets are water-coloured shaded
+    L_behind what lies behind (a droplet, or the studio's room: its lights show only in
+    reflections). Droplets are water-coloured shaded
     spheres, seen through the film. Rendered at ``supersample`` times the size and averaged down
     in linear light (anti-aliasing), then ``exposure`` and ``_encode``'s tone map.
 
@@ -266,7 +270,7 @@ def render_film(positions: np.ndarray, normals: np.ndarray, areas: np.ndarray,
     py = -(np.arange(big_h) + 0.5 - 0.5 * big_h) / focal
     rays = forward + px[None, :, None] * right + py[:, None, None] * up
     rays = (rays / np.linalg.norm(rays, axis=2)[:, :, None]).reshape(-1, 3)
-    behind = studio_radiance(rays, camera)
+    behind = studio_radiance(rays, camera, lights=False)
     front = np.full((big_h, big_w), -np.inf)
     layers = []
     for _ in range(_LAYERS):
