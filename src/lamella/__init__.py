@@ -40,8 +40,10 @@ if TYPE_CHECKING:
     from lamella.params import FilmParameters
     from lamella.physics.gas import EnclosedGas
     from lamella.physics.surfactant import with_concentration
+    from lamella.render.frames import preview
     from lamella.runner import run
     from lamella.scene import Scene, SceneError, load_scene
+    from lamella.scene.schema import Output
     from lamella.solver import Simulation, SimulationError
     from lamella.state import FilmState, ParticleFlag, SimState
     from lamella.surface import PointSurface
@@ -61,8 +63,10 @@ _EXPORTS = {
     "FilmParameters": "lamella.params",
     "EnclosedGas": "lamella.physics.gas",
     "with_concentration": "lamella.physics.surfactant",
+    "preview": "lamella.render.frames",
     "run": "lamella.runner",
     **dict.fromkeys(("Scene", "SceneError", "load_scene"), "lamella.scene"),
+    "Output": "lamella.scene.schema",
     **dict.fromkeys(("Simulation", "SimulationError"), "lamella.solver"),
     **dict.fromkeys(("FilmState", "ParticleFlag", "SimState"), "lamella.state"),
     "PointSurface": "lamella.surface",
@@ -80,6 +84,7 @@ __all__ = [
     "Fixed",
     "KernelKind",
     "Model",
+    "Output",
     "ParticleFlag",
     "PlaneObstacle",
     "PointSurface",
@@ -98,6 +103,7 @@ __all__ = [
     "Wire",
     "__version__",
     "load_scene",
+    "preview",
     "run",
     "sample",
     "with_concentration",

@@ -8,6 +8,7 @@ checkpoint). Errors are one message without a traceback unless ``--debug`` is gi
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import re
@@ -56,8 +57,9 @@ def _run(args: argparse.Namespace) -> int:
         set_threads(args.threads)
     if args.frames is not None and args.frames < 1:
         raise BadInput(f"--frames {args.frames}: allowed >= 1")
-    scene = load_scene(args.scene, _overrides(args.set))
+    scene = load_scene(args.scene, _overrides(args.set), args.quality)
     out = Path(args.out) if args.out else _default_out(scene.scene.name)
+    again = f"{args.scene}" + (f" --quality {args.quality}" if args.quality != "default" else "")
     if not args.quiet:
         print(f"lamella: {scene.scene.name} -> {out}", file=sys.stderr)
     from lamella.runner import RunInterrupted, RunWriteError
@@ -72,7 +74,7 @@ def _run(args: argparse.Namespace) -> int:
         else:
             print(f"\nlamella: interrupted; frames 0-{exc.frame} are complete and "
                   f"{exc.checkpoint} holds frame {exc.frame}; continue with: lamella run "
-                  f"{args.scene} --out {out} --resume", file=sys.stderr)
+                  f"{again} --out {out} --resume", file=sys.stderr)
         return EXIT_INTERRUPTED
     except RunWriteError as exc:
         if exc.frame is None:
@@ -97,7 +99,7 @@ def _scenes(args: argparse.Namespace) -> int:
 
     if args.export:
         name, target = args.export
-        source = preset_path(name)  # SceneError (exit 2) naming the presets
+        source = preset_path(name, args.quality)  # SceneError (exit 2) naming the presets
         path = Path(target)
         if path.exists():
             raise BadInput(f"{path}: exists; --export writes a new file (remove it or choose "
@@ -108,8 +110,8 @@ def _scenes(args: argparse.Namespace) -> int:
         print(f"lamella: preset {name!r} copied to {path}; run it with 'lamella run {path}'")
         return EXIT_OK
     rows = []
-    for name in preset_names():
-        info = load_scene(name).scene
+    for name in preset_names(args.quality):
+        info = load_scene(name, quality=args.quality).scene
         rows.append({"name": name, "description": info.description, "status": info.status,
                      "paper_figure": info.paper_figure})
     if args.json:
@@ -133,7 +135,7 @@ def _validate(args: argparse.Namespace) -> int:
     from lamella.scene.builders import prepare_simulation
 
     # the checks of 'lamella run' before it starts: the particles are built, not stepped
-    scene = load_scene(args.file, _overrides(args.set))
+    scene = load_scene(args.file, _overrides(args.set), args.quality)
     sim = prepare_simulation(scene)
     dt, bound = sim.stable_dt()
     print(f"{args.file}: valid scene {scene.scene.name!r} ({scene.geometry.kind}, "
@@ -278,19 +280,29 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--threads", type=int, help="Numba threads")
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--diagnostics", action="store_true", help="a diagnostics line per frame")
+    run.add_argument("--quality", choices=("default", "paper"), default="default",
+                     help="a preset's variant: 'paper' at the paper's particle count and kind of "
+                     "initial conditions (hours; lamella scenes --quality paper lists them)")
     run.set_defaults(handler=_run)
 
     scenes = commands.add_parser("scenes", help="list the presets, or copy one to a file")
     scenes.add_argument("--json", action="store_true", help="the list as JSON")
     scenes.add_argument("--export", nargs=2, metavar=("NAME", "FILE"),
                         help="copy preset NAME to a new scene file FILE to edit")
+    scenes.add_argument("--quality", choices=("default", "paper"), default="default",
+                     help="a preset's variant: 'paper' at the paper's particle count and kind of "
+                     "initial conditions (hours; lamella scenes --quality paper lists them)")
     scenes.set_defaults(handler=_scenes)
     commands.add_parser("schema", help="print the scene JSON Schema").set_defaults(
         handler=_schema)
     validate = commands.add_parser("validate", help="check a scene file")
     validate.add_argument("file")
     validate.add_argument("--set", action="append", metavar="KEY.PATH=VALUE")
-    validate.set_defaults(handler=_validate)
+    validate.add_argument("--quality", choices=("default", "paper"), default="default",
+                     help="a preset's variant: 'paper' at the paper's particle count and kind of "
+                     "initial conditions (hours; lamella scenes --quality paper lists them)")
+    validate.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    validate.set_defaults(handler=_validate, silenced=True)
     info = commands.add_parser("info", help="what a run folder holds")
     info.add_argument("run_dir")
     info.add_argument("--json", action="store_true", help="the summary as JSON")
@@ -322,14 +334,16 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--screenshot", help="write a PNG of --frame headlessly instead")
     view.add_argument("--frame", type=int, default=0, help="frame of the screenshot")
     view.add_argument("--size", default="800x600", help="screenshot WIDTHxHEIGHT")
-    view.set_defaults(handler=_view)
+    view.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    view.set_defaults(handler=_view, silenced=True)
     commands.add_parser(
         "accuracy", help="measure every surface operator on a sphere and a plane"
     ).set_defaults(handler=_accuracy)
     demo = commands.add_parser(
         "demo", help="the accuracy report, then the oscillating bubble into a run folder")
     demo.add_argument("--out", default="runs/demo", help="run folder (default: runs/demo)")
-    demo.set_defaults(handler=_demo)
+    demo.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    demo.set_defaults(handler=_demo, silenced=True)
     return parser
 
 
@@ -344,6 +358,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        if getattr(args, "silenced", False) and args.quiet:  # the command's report unprinted
+            with open(os.devnull, "w") as devnull, contextlib.redirect_stdout(devnull):
+                return int(args.handler(args))
         return int(args.handler(args))
     except (BadInput, SceneError, RunFolderError, RunRecordError, CheckpointError,
             RenderError) as exc:

@@ -51,7 +51,7 @@ from lamella.io.checkpoint import CheckpointError, jsonable, load_checkpoint, sa
 from lamella.io.recorder import FrameView, Recorder
 from lamella.io.runrecord import RunRecordError, read_run_record
 from lamella.scene.builders import build_simulation
-from lamella.scene.schema import Scene
+from lamella.scene.schema import Output, Scene
 from lamella.solver import Simulation
 
 __all__ = ["CheckpointError", "RunFolderError", "RunInterrupted", "RunWriteError",
@@ -283,7 +283,7 @@ def _diag_json(sim: Simulation) -> dict:
 
 
 def run(
-    scene: Scene,
+    scene: Scene | Simulation,
     out_dir: str | Path,
     frames: int | None = None,
     *,
@@ -293,8 +293,23 @@ def run(
     diagnostics: bool = False,
     scene_source: str = "",
     on_frame: Callable[[int, Simulation], None] | None = None,
+    output: Output | None = None,
+    name: str = "simulation",
 ) -> dict:
     """Run ``scene`` for ``frames`` frames (default: the scene's) into ``out_dir``.
+
+    ``scene`` is a ``Scene`` (built here with ``build_simulation``) or a ``Simulation`` you
+    built yourself (``Simulation.from_model``; it is stepped in place from its current state).
+    For a Simulation, ``output`` (a ``lamella.scene.schema.Output``: frames, frame_time,
+    checkpoint_every, which files; default ``Output()``) says what to write and ``name`` names
+    the run in ``run.json`` (whose ``scene`` then holds only ``scene.name`` and ``output``);
+    resuming needs a Simulation built the same way (the checkpoints carry a hash of its
+    parameters, particle count and output). With a Scene, ``output`` and ``name`` must be left
+    out (the scene's ``[output]`` and name are used).
+
+    ``on_frame(frame, sim)`` is called after each frame is written (frame 1, 2, ...; its files
+    and run.json entry exist, the checkpoint if it was due); an exception it raises ends the
+    run as failed (run.json says so, the written frames stay).
 
     Returns the run record (what ``run.json`` holds). The folder is locked for the run (a second
     run into it is refused, naming the holder's process id). Raises RunFolderError for an
@@ -305,21 +320,43 @@ def run(
     its last complete frame first.
     """
     out = Path(out_dir)
-    total = scene.output.frames if frames is None else int(frames)
+    if isinstance(scene, Simulation):
+        sim = scene
+        output = Output() if output is None else output
+        if not isinstance(output, Output):
+            raise ValueError(f"output: {type(output).__name__}; allowed: a "
+                             "lamella.scene.schema.Output")
+        if not (isinstance(name, str) and name.strip()):
+            raise ValueError(f"name: {name!r}; allowed: a non-empty string")
+        described = {"scene": {"name": name}, "output": output.model_dump(mode="json")}
+        digest = hashlib.sha256(json.dumps(jsonable(
+            {"parameters": _params_json(sim), "particles": sim.state.count,
+             **described}), sort_keys=True).encode()).hexdigest()
+    elif isinstance(scene, Scene):
+        if output is not None or name != "simulation":
+            raise ValueError("output, name: given with a Scene; allowed only with a Simulation "
+                             "(a scene's [output] and scene.name are used)")
+        sim, output = None, scene.output
+        described, digest = scene.model_dump(mode="json"), scene_hash(scene)
+    else:
+        raise ValueError(f"scene: {type(scene).__name__}; allowed: a lamella Scene "
+                         "(lamella.load_scene) or a Simulation")
+    total = output.frames if frames is None else int(frames)
     if total < 1:
         raise ValueError(f"frames: {total}; allowed: >= 1")
-    try:  # first, so that a scene refused while it is built leaves no folder behind
-        sim = build_simulation(scene)
-    except KeyboardInterrupt:
-        raise RunInterrupted(None, None) from None
+    if sim is None:
+        try:  # first, so that a scene refused while it is built leaves no folder behind
+            sim = build_simulation(scene)
+        except KeyboardInterrupt:
+            raise RunInterrupted(None, None) from None
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise RunFolderError(f"{out}: not a writable folder ({exc.strerror}); choose another "
                              "--out") from None
     with _FolderLock(out):
-        return _run_locked(scene, sim, out, total, resume, overwrite, quiet, diagnostics,
-                           scene_source, on_frame)
+        return _run_locked(described, digest, output, sim, out, total, resume, overwrite,
+                           quiet, diagnostics, scene_source, on_frame)
 
 
 def _resume_record(out: Path, sim: Simulation, digest: str, scene_frame_time: float
@@ -346,22 +383,21 @@ def _resume_record(out: Path, sim: Simulation, digest: str, scene_frame_time: fl
     return record, first
 
 
-def _run_locked(scene: Scene, sim: Simulation, out: Path, total: int, resume: bool,
-                overwrite: bool, quiet: bool, diagnostics: bool, scene_source: str,
-                on_frame: Callable[[int, Simulation], None] | None) -> dict:
+def _run_locked(described: dict, digest: str, output: Output, sim: Simulation, out: Path,
+                total: int, resume: bool, overwrite: bool, quiet: bool, diagnostics: bool,
+                scene_source: str, on_frame: Callable[[int, Simulation], None] | None) -> dict:
     _prepare(out, resume, overwrite)
     _remove_temporaries(out)
-    digest = scene_hash(scene)
     first = 0
     if resume:
-        record, first = _resume_record(out, sim, digest, scene.output.frame_time)
+        record, first = _resume_record(out, sim, digest, output.frame_time)
     else:
         record = {"lamella_version": _version(), "scene_source": scene_source,
-                  "scene": scene.model_dump(mode="json"), "scene_hash": digest,
+                  "scene": described, "scene_hash": digest,
                   "parameters": _params_json(sim), "kind_names": list(KIND_NAMES),
                   "frames": [], "checkpoints": [], "status": "running"}
     saved = {"frame": first if resume else None, "checkpoint": first if resume else None}
-    recorder = Recorder(scene.output).open(out, resume,
+    recorder = Recorder(output).open(out, resume,
                                            [(f["frame"], f["time"]) for f in record["frames"]])
     progress = Progress(total, quiet, diagnostics, sim.steps)
     wall = time.perf_counter()
@@ -373,7 +409,7 @@ def _run_locked(scene: Scene, sim: Simulation, out: Path, total: int, resume: bo
 
     def write_frame(frame: int) -> None:
         delay("frame")
-        recorder.write_frame(frame, frame_view(sim, scene.output.mesh))
+        recorder.write_frame(frame, frame_view(sim, output.mesh))
         record["frames"] = [f for f in record["frames"] if f["frame"] != frame] + [
             {"frame": frame, **_diag_json(sim)}]
 
@@ -407,11 +443,11 @@ def _run_locked(scene: Scene, sim: Simulation, out: Path, total: int, resume: bo
                 save_record("running")
                 interrupts.check()
             while frame < total:
-                sim.advance(scene.output.frame_time, between_steps)
+                sim.advance(output.frame_time, between_steps)
                 frame += 1
                 write_frame(frame)
                 snapshot = (sim.snapshot(), sim.workspace)
-                if frame % scene.output.checkpoint_every == 0 or frame == total:
+                if frame % output.checkpoint_every == 0 or frame == total:
                     checkpoint(frame)
                 save_record("running")
                 progress.frame(frame, sim, first)

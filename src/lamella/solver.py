@@ -396,6 +396,16 @@ class Simulation:
             gas.constant = (gas.outside_pressure + gas.pressure_excess) * \
                 gas.volume**gas.adiabatic_index
 
+    def _repr_png_(self) -> bytes:
+        """A preview of the current state (Jupyter shows it inline): ``lamella.preview``."""
+        import io
+
+        from lamella.render.frames import preview
+
+        buffer = io.BytesIO()
+        preview(self).save(buffer, format="PNG")
+        return buffer.getvalue()
+
     # --- diagnostics ------------------------------------------------------------------------
 
     def diagnostics(self) -> dict:

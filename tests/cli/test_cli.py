@@ -99,3 +99,22 @@ def test_scenes_as_json_and_export(tmp_path, capsys, monkeypatch):
     assert "did you mean 'marangoni'" in capsys.readouterr().err
     assert not (tmp_path / "other.toml").exists()
     assert main(["scenes", "--export", "marangoni", "missing/x.toml"]) == 2
+
+
+def test_quiet_prints_nothing_but_errors(capsys, tmp_path):
+    assert main(["validate", "bubble_burst", "--quiet"]) == 0
+    out, err = capsys.readouterr()
+    assert out == "" and err == ""
+    assert main(["validate", "bubble_burst"]) == 0
+    assert "valid scene" in capsys.readouterr().out
+    assert main(["validate", "no_such_preset", "--quiet"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and "neither a scene file nor a preset" in err
+    run_dir = tmp_path / "run"
+    assert main(["run", "bubble_burst", "--frames", "1", "--out", str(run_dir), "--quiet",
+                 "--set", "output.usd=false"]) == 0
+    assert main(["render", str(run_dir), "--size", "32x32", "--quiet"]) == 0
+    out, err = capsys.readouterr()
+    assert err == "" and "images in" in out
+    assert main(["render", str(run_dir), "--size", "32x32"]) == 0
+    assert "lamella render: 2/2 images" in capsys.readouterr().err

@@ -27,7 +27,8 @@ from lamella.render.preview import (
 )
 
 __all__ = ["RenderError", "check_camera", "frame_array", "frame_droplets", "inside_run",
-           "interference_colors", "read_frame", "render_run", "run_frames", "scene_render"]
+           "interference_colors", "preview", "read_frame", "render_run", "run_frames",
+           "scene_render"]
 
 LUT_ANGLES = 24  # view-angle samples of the interference colour table, 0 to 89 degrees
 LUT_STEP = 2e-9  # thickness step of the table, m
@@ -339,6 +340,38 @@ def render_run(run_dir: str | Path, frames: str | None = None, *, camera: str | 
     if video is not None:
         write_video(Path(video), images, fps)
     return paths
+
+
+def preview(source, frame: int | None = None, size: tuple[int, int] = (640, 360),
+            camera: str | None = None, exposure: float = DEFAULT_FILM_EXPOSURE):
+    """A preview image (a PIL image, shown inline by Jupyter) in the soap-film look of a
+    ``Simulation``'s current state or of a run folder's ``frame`` (default: its last), with the
+    droplets; ``camera`` as ``render_run``'s (a run folder's scene camera, else fitted)."""
+    from PIL import Image
+
+    from lamella.solver import Simulation
+
+    width, height = size
+    if isinstance(source, Simulation):
+        film, ws, drops = source.state, source.workspace, source.droplets
+        positions, normals, areas, thickness = film.positions, ws.normals, ws.areas, \
+            ws.thickness
+        droplets = (drops.positions, drops.radii) if drops.count else None
+        view = Camera.fit(positions) if camera in (None, "orbit") else run_camera(
+            Path("."), positions, camera)[0]
+    else:
+        folder = Path(source)
+        entries = run_frames(folder)
+        k = len(entries) - 1 if frame is None else select_frames(entries, str(frame))[0]
+        positions, point_data, _ = read_frame(entries[k][1])
+        normals = frame_array(entries[k][1], point_data, "normal", 3)
+        areas = frame_array(entries[k][1], point_data, "area")
+        thickness = frame_array(entries[k][1], point_data, "thickness")
+        droplets = frame_droplets(entries[k][1], folder)
+        view = run_camera(folder, positions, camera)[0]
+    image, _ = render_film(positions, normals, areas, thickness, view, width, height, exposure,
+                           droplets=droplets)
+    return Image.fromarray((image * 255 + 0.5).astype(np.uint8))
 
 
 def write_video(path: Path, images: list[np.ndarray], fps: float) -> None:

@@ -22,9 +22,14 @@ from pydantic import BaseModel, ValidationError
 
 from lamella.scene.schema import Scene, scene_model
 
-__all__ = ["SceneError", "load_scene", "parse_override", "preset_names", "preset_path"]
+__all__ = ["QUALITIES", "SceneError", "load_scene", "parse_override", "preset_names",
+           "preset_path"]
 
 PRESETS = Path(__file__).parent / "presets"
+QUALITIES = ("default", "paper")
+"""Preset variants: 'default' (a few thousand particles, minutes on a laptop) and 'paper' (the
+paper's particle count and kind of initial conditions, in ``presets/paper``; hours on 2 cores,
+each file's header says how long)."""
 MAX_SCENE_BYTES = 1 << 20  # a scene is a few kB: a larger file is something else (read no more)
 
 
@@ -32,19 +37,28 @@ class SceneError(ValueError):
     """A scene that cannot be used, with a message that says where and why."""
 
 
-def preset_names() -> list[str]:
-    """The names of the shipped presets, sorted."""
-    return sorted(p.stem for p in PRESETS.glob("*.toml"))
+def _folder(quality: str) -> Path:
+    if quality not in QUALITIES:
+        raise SceneError(f"--quality {quality!r}: allowed: {', '.join(QUALITIES)}")
+    return PRESETS if quality == "default" else PRESETS / quality
 
 
-def preset_path(name: str) -> Path:
-    """The TOML file of preset ``name``; SceneError listing the presets if there is none."""
-    path = PRESETS / f"{name}.toml"
+def preset_names(quality: str = "default") -> list[str]:
+    """The names of the shipped presets of ``quality`` (``QUALITIES``), sorted."""
+    return sorted(p.stem for p in _folder(quality).glob("*.toml"))
+
+
+def preset_path(name: str, quality: str = "default") -> Path:
+    """The TOML file of preset ``name`` in its ``quality`` variant; SceneError listing the
+    presets if there is none."""
+    path = _folder(quality) / f"{name}.toml"
     if not path.is_file():
-        close = difflib.get_close_matches(name, preset_names(), n=1)
+        names = preset_names(quality)
+        close = difflib.get_close_matches(name, names, n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise SceneError(f"{name!r} is neither a scene file nor a preset{hint}; presets: "
-                         f"{', '.join(preset_names())}")
+        what = "presets" if quality == "default" else f"presets with a {quality!r} variant"
+        raise SceneError(f"{name!r} is neither a scene file nor a preset{hint}; {what}: "
+                         f"{', '.join(names)}")
     return path
 
 
@@ -158,12 +172,17 @@ def validate(raw: Mapping, source: str) -> Scene:
     return scene.loaded_from(source)
 
 
-def load_scene(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None) -> Scene:
-    """The validated scene of a preset name or a TOML file, with ``overrides`` (dotted keys, as
-    ``--set``) applied before validation."""
+def load_scene(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None,
+               quality: str = "default") -> Scene:
+    """The validated scene of a preset name (its ``quality`` variant, ``QUALITIES``) or a TOML
+    file, with ``overrides`` (dotted keys, as ``--set``) applied before validation."""
     path = Path(name_or_path)
     if not path.suffix == ".toml" and not path.exists():
-        path = preset_path(str(name_or_path))
+        path = preset_path(str(name_or_path), quality)
+    elif quality != "default":
+        _folder(quality)
+        raise SceneError(f"{path}: --quality {quality} chooses a preset's variant; allowed "
+                         "with a preset name, not a scene file")
     source = str(path)
     try:
         with path.open("rb") as file:
