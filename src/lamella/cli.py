@@ -208,7 +208,8 @@ def _render(args: argparse.Namespace) -> int:
                   f"{elapsed / done * (total - done):.0f} s left", file=sys.stderr, flush=True)
 
         paths = render_cycles(args.run_dir, frames, size=_size(args.size), samples=args.samples,
-                              out_dir=args.out, camera=args.camera, progress=progress)
+                              out_dir=args.out, camera=args.camera, exposure=args.exposure,
+                              progress=progress)
         print(f"lamella: {len(paths)} Cycles images and scene.blend in {paths[0].parent}")
         return EXIT_OK
     from lamella.render.frames import render_run
@@ -321,8 +322,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="preview (headless splats) or cycles (Blender, make blender-env)")
     render.add_argument("--samples", type=int, default=32, help="Cycles samples per pixel")
     render.add_argument("--exposure", type=float, default=1.0,
-                        help="preview: factor on the linear light before tone mapping "
-                        "(default 1: the film's physical reflectance of the studio)")
+                        help="factor on the linear light (default 1: the film's physical "
+                        "reflectance of the studio)")
     render.add_argument("--supersample", type=int, default=1,
                         help="preview: render at N x the size and average (anti-aliasing; "
                         "1-4, default 1)")

@@ -1,13 +1,20 @@
-"""The README's pictures: every paper preset run for a few frames (``lamella.runner``) and one
-frame rendered from the run folder with ``lamella render`` (``lamella.render`` only reads run
-folders; this module, which makes them, lives beside the runner): ``python -m lamella.gallery
-docs/images [NAME ...]``, or ``make pictures``."""
+"""The README's pictures: every paper preset run (``lamella.runner``), one frame rendered at
+1280x720 and a short video at 640x360 from the run folder with ``lamella render``
+(``lamella.render`` only reads run folders; this module, which makes them, lives beside the
+runner): ``python -m lamella.gallery docs/images [NAME ...]``, or ``make pictures``.
+
+Each example runs at the paper's particle count (``--quality paper``) where that run takes
+minutes on 2 cores (``PAPER``), else at its default preset (the paper runs of the others take
+0.8-20 h: their headers say how long); ``docs/images/gallery.json`` records which, the frame
+shown, the particle count and the wall time of each."""
 
 from __future__ import annotations
 
+import json
 import shutil
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from lamella.render.frames import render_run
@@ -17,7 +24,9 @@ from lamella.scene import load_scene
 PRESETS = ("oscillating_bubble", "irregular_bubble", "marangoni", "rayleigh_taylor_circular",
            "rayleigh_taylor_square", "catenoid", "wet_film_dripping", "half_bubble",
            "bubble_burst")
-CAMERAS = {  # a camera per preset where the fitted one does not show the film well, m
+PAPER = ("oscillating_bubble", "irregular_bubble", "catenoid", "wet_film_dripping",
+         "bubble_burst")  # their paper-quality runs take 6 s to 4 min here
+CAMERAS = {  # a camera per preset where the scene's or the fitted one does not show the film well
     "marangoni": "0.012,-0.018,0.02",
     "rayleigh_taylor_circular": "0.012,-0.03,0.004",
     "rayleigh_taylor_square": "0.014,-0.035,0.004",
@@ -28,25 +37,43 @@ FRAMES = {  # the frame that shows a preset's topology event, where it is not th
     "catenoid": 25,  # after the pinch-off: the halves on the rings, droplets
     "wet_film_dripping": 21,  # dripping from the bottom
 }
+STILL = (1280, 720)
+VIDEO = (640, 360)
 
 
-def make_gallery(out_dir: Path, frames: int = 20, size: tuple[int, int] = (1280, 720),
-                 names: tuple[str, ...] = PRESETS) -> list:
-    """Run each preset of ``names`` for ``frames`` frames (or its entry in ``FRAMES``) and write
-    ``out_dir/NAME.png``; returns the paths."""
+def make_gallery(out_dir: Path, frames: int = 20, size: tuple[int, int] = STILL,
+                 names: tuple[str, ...] = PRESETS, video_size: tuple[int, int] | None = VIDEO
+                 ) -> list:
+    """Run each preset of ``names`` (its paper variant if in ``PAPER``) to the frame it shows
+    (``FRAMES``, else ``frames``) and write ``out_dir/NAME.png`` and, with ``video_size``,
+    ``out_dir/NAME.mp4`` of every frame up to it; returns the image paths."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    written = []
+    written, record = [], {}
     with tempfile.TemporaryDirectory() as scratch:
         for name in names:
-            frames_here = FRAMES.get(name, frames)
+            quality = "paper" if name in PAPER else "default"
+            shown = FRAMES.get(name, frames)
             folder = Path(scratch) / name
-            run(load_scene(name), folder, frames_here)
-            images = render_run(folder, str(frames_here), size=size, camera=CAMERAS.get(name),
-                                out_dir=folder / "render")
+            start = time.perf_counter()
+            result = run(load_scene(name, quality=quality), folder, shown)
+            wall = time.perf_counter() - start
+            camera = CAMERAS.get(name)
+            images = render_run(folder, str(shown), size=size, camera=camera,
+                                out_dir=folder / "still")
             target = out_dir / f"{name}.png"
             shutil.copyfile(images[0], target)
+            if video_size is not None:
+                render_run(folder, None, size=video_size, camera=camera,
+                           out_dir=folder / "video", video=out_dir / f"{name}.mp4", fps=15)
+            record[name] = {"quality": quality, "frame": shown,
+                            "time_s": result["frames"][-1]["time"],
+                            "particles": result["frames"][0]["particle_count"],
+                            "run_wall_s": round(wall, 1)}
             written.append(target)
-            print(f"{target}", flush=True)
+            print(f"{target}: {record[name]}", flush=True)
+    gallery = out_dir / "gallery.json"
+    old = json.loads(gallery.read_text()) if gallery.exists() else {}
+    gallery.write_text(json.dumps({**old, **record}, indent=1) + "\n")
     return written
 
 

@@ -9,7 +9,9 @@ reaches the camera: film_color(h, 0) with the same exposure (10). A uniform whit
 show R + T = 1: white films, no colours at all (checked below as well).
 """
 
+import json
 import os
+import subprocess
 import time
 
 import colour
@@ -20,8 +22,8 @@ from PIL import Image
 from lamella.io.vtk import write_vtp
 from lamella.render.blender import find_blender, render_cycles, render_meshes
 from lamella.render.frames import RenderError
-from lamella.render.interference import film_color
-from lamella.render.preview import Camera
+from lamella.render.interference import film_color, film_reflectance_rgb
+from lamella.render.preview import Camera, studio_radiance
 
 THICKNESS_NM = [0.0, 150.0, 300.0, 450.0, 600.0]
 PITCH = 0.013  # m between patch centres
@@ -109,6 +111,30 @@ def test_uniform_white_world_shows_no_colour(tmp_path):
     assert np.all(np.abs(got - 1.0) < 0.02) and np.all(gap > 0.98)
 
 
+@needs_blender
+def test_the_lights_world_shows_the_films_physical_reflectance_as_the_preview(tmp_path):
+    """environment="lights" at exposure 1 (lamella render --engine cycles): a face-on film's
+    colour is R L_mirror + (1 - R) L_behind in the preview's studio, R the Airy reflectance."""
+    meshes, normals = patches()
+    camera = face_on_camera()
+    out = render_meshes(meshes, THICKNESS_NM, camera, (WIDTH, HEIGHT), 32,
+                        tmp_path / "lights.png", normals=normals, environment="lights",
+                        exposure=1.0)
+    got, _ = patch_means(out)
+    forward = np.array([[0.0, 0.0, -1.0]])
+    mirrored = studio_radiance(-forward, camera)[0]
+    behind = studio_radiance(forward, camera, lights=False)[0]
+    reflect = film_reflectance_rgb(np.array(THICKNESS_NM) * 1e-9, 0.0)
+    linear = reflect * mirrored + (1.0 - reflect) * behind
+    want = np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * linear ** (1 / 2.4) - 0.055)
+    for h, g, w in zip(THICKNESS_NM, got, want, strict=True):
+        print(f"{h:5.0f} nm  cycles {np.round(g, 3)}  expected {np.round(w, 3)}")
+    # 8-bit sRGB, 32 samples and the denoiser: within 0.015 per channel (measured: 0.003; a
+    # film reflects at most 8 %: with the studio's soft box at 0.6 it is dark, as in a photo)
+    np.testing.assert_allclose(got, want, atol=0.015)
+    assert got.max() < 0.45
+
+
 def write_run(folder, frames=2, count=12, spacing=1e-3):
     """A tiny run folder: a flat square film of count x count particles, thickness rising
     from 200 nm to 800 nm along x (later frames 50 nm thinner)."""
@@ -158,6 +184,26 @@ def test_render_cycles_run_folder(tmp_path):
     image = np.asarray(Image.open(paths[0]).convert("RGB"), dtype=np.float64)
     assert image.shape == (48, 64, 3)
     assert image.std() > 10  # coloured film on the dark backdrop, not a blank picture
+    # the .blend plays the run: one film object per frame, each shown only in its frame
+    script = tmp_path / "read_blend.py"  # not inspect.py: that would shadow the module
+    script.write_text(
+        "import json, sys, bpy\n"
+        "bpy.ops.wm.open_mainfile(filepath=sys.argv[-1])\n"
+        "scene = bpy.context.scene\n"
+        "shown = {}\n"
+        "for f in range(scene.frame_start, scene.frame_end + 1):\n"
+        "    scene.frame_set(f)\n"
+        "    shown[f] = sorted(o.name for o in scene.objects if o.type == 'MESH'\n"
+        "                      and not o.hide_render and not o.hide_viewport)\n"
+        "print('SHOWN ' + json.dumps(shown))\n")
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    done = subprocess.run([*find_blender(), str(script), "--",
+                           str(folder / "render_cycles" / "scene.blend")],
+                          capture_output=True, text=True, timeout=300, env=env)
+    assert done.returncode == 0, done.stderr[-2000:]
+    shown = json.loads(done.stdout.split("SHOWN ")[1].splitlines()[0])
+    print(f"scene.blend: {shown}")
+    assert shown == {"1": ["film_00001"], "2": ["film_00002"]}
     only = render_cycles(folder, frames=[1], size=(32, 24), samples=4,
                          out_dir=tmp_path / "one")
     assert [p.name for p in only] == ["frame_00001.png"]

@@ -41,13 +41,14 @@ from lamella.render.frames import (
     run_frames,
 )
 from lamella.render.interference import DEFAULT_EXPOSURE
-from lamella.render.preview import Camera
+from lamella.render.preview import DEFAULT_FILM_EXPOSURE, Camera, studio
 
 __all__ = ["BACKDROP", "find_blender", "render_cycles", "render_meshes"]
 
 ENV_VAR = "LAMELLA_BLENDER_PYTHON"
 SCENE_SCRIPT = Path(__file__).with_name("blender_scene.py")
 WROTE = "blender_scene.py: wrote "  # the scene script's line after each image
+ENVIRONMENTS = ("studio", "lights", "uniform")  # the worlds of blender_scene.py
 BACKDROP = 0.002  # studio backdrop radiance relative to the white light: 0.02 after exposure 10
 STDERR_TAIL = 3000  # characters of Blender's stderr quoted in a RenderError
 INSTALL_HINT = ("install Blender's Python module with `make blender-env` (bpy==5.0.1 in "
@@ -125,6 +126,16 @@ def _camera_entry(camera: Camera, distance_hint: float) -> dict:
             "clip": [reach * 1e-4, reach * 1e3]}
 
 
+def _studio_entry(camera: Camera) -> dict:
+    """The preview's studio for ``camera`` (``preview.studio``) as the job's JSON."""
+    setting = studio(camera)
+    direction, level, width = setting["glow"]
+    return {"room": float(setting["room"]),
+            "glow": [[float(v) for v in direction], float(level), float(width)],
+            "lights": [[[float(v) for v in d], float(r), float(L)]
+                       for d, r, L in setting["lights"]]}
+
+
 def _oriented(points: np.ndarray, triangles: np.ndarray, normals: np.ndarray | None
               ) -> np.ndarray:
     """Triangles wound so that their geometric normals agree with the mean vertex normal."""
@@ -173,11 +184,15 @@ def _run_job(work: Path, frames: list[dict], size: tuple[int, int], samples: int
         raise RenderError(f"size {width}x{height}: allowed: 4x4 to 8000x8000 pixels")
     if int(samples) < 1:
         raise RenderError(f"samples {samples}: allowed: an integer >= 1")
-    if environment not in ("studio", "uniform"):
-        raise RenderError(f"environment {environment!r}: allowed: 'studio', 'uniform'")
+    if environment not in ENVIRONMENTS:
+        raise RenderError(f"environment {environment!r}: allowed: "
+                          f"{', '.join(repr(e) for e in ENVIRONMENTS)}")
+    world = {"kind": environment, "backdrop": float(backdrop)}
+    if environment == "lights":
+        world["frames"] = [frames[0]["studio"]]
     job = {"size": [width, height], "samples": int(samples), "denoise": bool(denoise),
            "exposure": float(exposure), "thin_film_ior": 1.33, "threads": 0,
-           "environment": {"kind": environment, "backdrop": float(backdrop)},
+           "environment": world,
            "frames": frames, "blend": None if blend is None else str(blend)}
     job_file = work / "job.json"
     job_file.write_text(json.dumps(job, indent=1), encoding="utf-8")
@@ -253,8 +268,9 @@ def render_meshes(meshes: Sequence[tuple[np.ndarray, np.ndarray]],
             triangles are wound to agree with them); used only if every mesh has them.
         blend: also save the scene as this .blend file.
         environment: "studio" (white light around a dark backdrop of radiance ``backdrop``
-            relative to the light, the default) or "uniform" (white everywhere: a
-            non-absorbing film then shows no colour, R + T = 1); see ``blender_scene.py``.
+            relative to the light, the default), "lights" (the preview's studio,
+            ``preview.studio``) or "uniform" (white everywhere: a non-absorbing film then shows
+            no colour, R + T = 1); see ``blender_scene.py``.
         exposure: factor on the light (dimensionless), as ``film_color``'s exposure.
         denoise: Cycles' OpenImageDenoise (on by default; without it a film needs ~256
             samples, see ``blender_scene.py``).
@@ -289,7 +305,8 @@ def render_meshes(meshes: Sequence[tuple[np.ndarray, np.ndarray]],
                              np.concatenate(vertex_normals) if has_normals else None)
         distance = float(np.linalg.norm(np.subtract(camera.position, all_points.mean(axis=0))))
         frames = [{"mesh": str(work / "frame.npz"), "output": str(work / "frame.png"),
-                   "camera": _camera_entry(camera, distance + radius)}]
+                   "camera": _camera_entry(camera, distance + radius),
+                   "studio": _studio_entry(camera)}]
         made_blend = None if blend_path is None else work / "scene.blend"
         _run_job(work, frames, size, samples, made_blend, environment, backdrop, exposure,
                  denoise, timeout)
@@ -305,8 +322,8 @@ def render_meshes(meshes: Sequence[tuple[np.ndarray, np.ndarray]],
 def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None = None,
                   size: tuple[int, int] = (960, 540), samples: int = 32,
                   out_dir: str | os.PathLike[str] | None = None,
-                  camera: Camera | str | None = None, *, environment: str = "studio",
-                  backdrop: float = BACKDROP, exposure: float = DEFAULT_EXPOSURE,
+                  camera: Camera | str | None = None, *, environment: str = "lights",
+                  backdrop: float = BACKDROP, exposure: float = DEFAULT_FILM_EXPOSURE,
                   denoise: bool = True, timeout: float | None = None,
                   progress: Callable[[int, int], None] | None = None) -> list[Path]:
     """Render frames of a run folder with Blender Cycles; returns the PNG paths.
@@ -317,11 +334,13 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
             all.
         size: (width, height) in pixels; samples: Cycles samples per pixel.
         out_dir: default RUN_DIR/render_cycles; gets ``frame_NNNNN.png`` (NNNNN the frame
-            index) and ``scene.blend`` (last rendered frame).
+            index) and ``scene.blend`` (every rendered frame, keyframed: it plays the run).
         camera: a Camera (m, deg); None for the scene's render camera (run.json) or one
             fitted to the first rendered frame; or the strings of ``lamella render --camera``
             ("orbit": a turntable over the rendered frames, or "x,y,z" in m).
-        environment, backdrop, exposure, denoise, timeout: as in ``render_meshes``.
+        environment, backdrop, exposure, denoise, timeout: as in ``render_meshes``; here the
+            default is the soap-film look of the preview: ``"lights"`` (its studio, lights
+            hidden from the camera) at exposure 1 (the film's physical reflectance).
         progress: called with (frames written, frames to write) as Blender writes each image.
 
     The film mesh of each frame is ``film_mesh(positions, normals, 3 sqrt(median area))``;
@@ -382,7 +401,8 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
             centre = positions.mean(axis=0)
             distance = float(np.linalg.norm(np.subtract(shot.position, centre))) + size_m
             png = work / f"frame_{k:05d}.png"
-            job = {"mesh": str(mesh), "output": str(png), "camera": _camera_entry(shot, distance)}
+            job = {"mesh": str(mesh), "output": str(png), "camera": _camera_entry(shot, distance),
+                   "studio": _studio_entry(shot)}
             droplets = frame_droplets(entries[k][1], folder)
             if droplets is not None and len(droplets[0]):
                 job["droplets"] = str(work / f"droplets_{k:05d}.npz")

@@ -61,8 +61,19 @@ frame has droplets):
   works on the unclipped linear image: 32 samples then give colours within a few percent, at the
   price of softening fine detail (sharp thickness bands a few pixels wide).
 
-The .blend (``blend``) holds the last frame's mesh, the material, world, camera and render
-settings, for an artist to open in Blender.
+The .blend (``blend``) holds every frame, for an artist to open in Blender and play: frames
+1..N of the scene are the job's frames, each frame's film (and droplets) an object named
+``film_NNNNN`` (``droplets_NNNNN``) visible, in renders and the viewport, only in its frame
+(keyframed visibility), the camera's placement and lens and the world's light directions
+keyframed per frame; the material, world and render settings as rendered.
+
+Environment ``"lights"`` (the default of ``lamella render --engine cycles``): the preview's
+studio (``lamella.render.preview.studio``: a dark room, a glow behind the subject, round lights
+overhead and behind the camera, a key and a rim light), as world radiance computed from the ray
+direction with the same formulas, the lights hidden from camera rays (Light Path "Is Camera
+Ray"). The job then carries ``environment.frames[0]`` and each frame's ``studio``: ``room``,
+``glow`` [direction, radiance, width rad], ``lights`` [[direction, radius rad, radiance], ...],
+directions as world unit vectors.
 """
 
 from __future__ import annotations
@@ -180,8 +191,13 @@ def make_world(environment: dict):
     kind = environment.get("kind", "studio")
     if kind == "uniform":
         return None
+    if kind == "lights":
+        coords = nodes.new("ShaderNodeTexCoord")  # "Object" of the background: the ray direction
+        coords.location = (-2400, 0)
+        return Lights(nodes, links, coords, background.inputs["Strength"],
+                      environment["frames"][0])
     if kind != "studio":
-        raise ValueError(f"environment kind {kind!r}: allowed: 'studio', 'uniform'")
+        raise ValueError(f"environment kind {kind!r}: allowed: 'studio', 'lights', 'uniform'")
     coords = nodes.new("ShaderNodeTexCoord")  # "Object" of the background: the ray direction
     coords.location = (-700, 0)
     dot = nodes.new("ShaderNodeVectorMath")
@@ -198,6 +214,72 @@ def make_world(environment: dict):
     links.new(dot.outputs["Value"], ramp.inputs["Value"])
     links.new(ramp.outputs["Result"], background.inputs["Strength"])
     return dot
+
+
+class Lights:
+    """The "lights" world (the preview's studio, ``lamella.render.preview.studio``): radiance
+    ``room`` + a Gaussian glow + the round lights, the lights hidden from camera rays (Light
+    Path "Is Camera Ray"): they show only in reflections. ``aim`` sets the directions of one
+    frame (and keyframes them for the animated .blend)."""
+
+    def __init__(self, nodes, links, coords, strength_input, setting: dict):
+        def math_node(operation, a=None, b=None, x=0):
+            node = nodes.new("ShaderNodeMath")
+            node.operation = operation
+            node.location = (x, 0)
+            for k, value in enumerate((a, b)):
+                if value is None:
+                    continue
+                if isinstance(value, float | int):
+                    node.inputs[k].default_value = float(value)
+                else:
+                    links.new(value, node.inputs[k])
+            return node
+
+        def angle_to(x):
+            dot = nodes.new("ShaderNodeVectorMath")
+            dot.operation = "DOT_PRODUCT"
+            dot.location = (x, 0)
+            links.new(coords.outputs["Object"], dot.inputs[0])
+            clamped = math_node("MINIMUM", dot.outputs["Value"], 1.0, x + 150)
+            clamped = math_node("MAXIMUM", clamped.outputs[0], -1.0, x + 300)
+            return dot, math_node("ARCCOSINE", clamped.outputs[0], None, x + 450)
+
+        self.aimed = []
+        glow_dot, glow_angle = angle_to(-1600)
+        _, level, width = setting["glow"]
+        scaled = math_node("DIVIDE", glow_angle.outputs[0], float(width), -1000)
+        squared = math_node("POWER", scaled.outputs[0], 2.0, -850)
+        halved = math_node("MULTIPLY", squared.outputs[0], -0.5, -700)
+        glow = math_node("MULTIPLY", math_node("EXPONENT", halved.outputs[0], None,
+                                               -550).outputs[0], float(level), -400)
+        room = math_node("ADD", glow.outputs[0], float(setting["room"]), -250)
+        self.aimed.append(glow_dot)
+        total = None
+        for k, (_, radius, radiance) in enumerate(setting["lights"]):
+            dot, angle = angle_to(-1600 - 400 * (k + 1))
+            edge = nodes.new("ShaderNodeMapRange")
+            edge.clamp = True
+            edge.inputs["From Min"].default_value = 1.125 * float(radius)
+            edge.inputs["From Max"].default_value = 0.875 * float(radius)
+            edge.inputs["To Min"].default_value = 0.0
+            edge.inputs["To Max"].default_value = float(radiance)
+            links.new(angle.outputs[0], edge.inputs["Value"])
+            total = edge if total is None else math_node("ADD", total.outputs[0],
+                                                         edge.outputs[0], -250)
+            self.aimed.append(dot)
+        path = nodes.new("ShaderNodeLightPath")
+        hidden = math_node("SUBTRACT", 1.0, path.outputs["Is Camera Ray"], -250)
+        shown = math_node("MULTIPLY", total.outputs[0], hidden.outputs[0], -100)
+        strength = math_node("ADD", room.outputs[0], shown.outputs[0], 50)
+        links.new(strength.outputs[0], strength_input)
+
+    def aim(self, setting: dict, frame: int | None = None) -> None:
+        directions = [setting["glow"][0], *(light[0] for light in setting["lights"])]
+        for dot, direction in zip(self.aimed, directions, strict=True):
+            dot.inputs[1].default_value = [float(v) for v in direction]
+            if frame is not None:
+                dot.inputs[1].keyframe_insert("default_value", frame=frame)
 
 
 def make_camera(scene):
@@ -329,31 +411,71 @@ def remove(film) -> None:
     bpy.data.meshes.remove(mesh, do_unlink=True)
 
 
+def show_only_in(objects, frame: int) -> None:
+    """Keyframe ``objects`` (new at ``frame``) to be visible in ``frame`` and hidden before it
+    (the next frame hides them with ``hide_from``)."""
+    for obj in objects:
+        for prop in ("hide_render", "hide_viewport"):
+            if frame > 1:
+                setattr(obj, prop, True)
+                obj.keyframe_insert(prop, frame=frame - 1)
+            setattr(obj, prop, False)
+            obj.keyframe_insert(prop, frame=frame)
+
+
+def hide_from(objects, frame: int) -> None:
+    """Keyframe ``objects`` hidden from ``frame`` on."""
+    for obj in objects:
+        for prop in ("hide_render", "hide_viewport"):
+            setattr(obj, prop, True)
+            obj.keyframe_insert(prop, frame=frame)
+
+
 def main(argv: list[str]) -> None:
-    """Run the job: render every frame to its PNG, then save the .blend."""
+    """Run the job: render every frame to its PNG; with ``blend``, keep every frame's objects,
+    keyframed (visibility, camera, lights) so that the saved .blend plays the run."""
     job = json.loads(job_path(argv).read_text(encoding="utf-8"))
     scene = setup_scene(job)
     material = make_material(float(job.get("thin_film_ior", 1.33)))
     light = make_world(job.get("environment", {}))
     camera = make_camera(scene)
     water = make_droplet_material()
-    film = droplets = None
-    for entry in job["frames"]:
-        for old in (film, droplets):
-            if old is not None:
+    animate = bool(job.get("blend"))
+    scene.frame_start, scene.frame_end = 1, max(1, len(job["frames"]))
+    previous: list = []
+    for frame, entry in enumerate(job["frames"], start=1):
+        scene.frame_set(frame)
+        if animate:
+            hide_from(previous, frame)
+        else:
+            for old in previous:
                 remove(old)
         film = make_mesh(scene, material, Path(entry["mesh"]))
         droplets = (make_droplets(scene, water, Path(entry["droplets"]))
                     if entry.get("droplets") else None)
+        previous = [obj for obj in (film, droplets) if obj is not None]
+        if animate:
+            for obj in previous:
+                obj.name = f"{obj.name}_{frame:05d}"
+            show_only_in(previous, frame)
         toward = place_camera(camera, entry["camera"])
-        if light is not None:
+        if animate:
+            for prop in ("location", "rotation_euler", "scale"):
+                camera.keyframe_insert(prop, frame=frame)
+            camera.data.keyframe_insert("lens", frame=frame)
+        if isinstance(light, Lights):
+            light.aim(entry["studio"], frame if animate else None)
+        elif light is not None:
             light.inputs[1].default_value = [float(v) for v in toward]
+            if animate:
+                light.inputs[1].keyframe_insert("default_value", frame=frame)
         scene.render.filepath = str(entry["output"])
         bpy.ops.render.render(write_still=True)
         if not Path(entry["output"]).is_file():
             raise RuntimeError(f"Cycles wrote no image {entry['output']}")
         print(f"blender_scene.py: wrote {entry['output']}", flush=True)
-    if job.get("blend"):
+    if animate:
+        scene.frame_set(1)
         bpy.ops.wm.save_as_mainfile(filepath=str(job["blend"]), check_existing=False,
                                     compress=True)
 

@@ -27,7 +27,7 @@ import numpy as np
 from lamella.backends.numba.preview import raster_layer, raster_spheres, raster_splats
 
 __all__ = ["DEFAULT_FILM_EXPOSURE", "DROPLET_COLOR", "Camera", "colorize", "render_film",
-           "render_splats", "studio_radiance"]
+           "render_splats", "studio", "studio_radiance"]
 
 SPLAT_SCALE = 0.8  # splat radius per sqrt(particle area): covers a jittered lattice
 BACKGROUND = (0.02, 0.025, 0.035)  # linear-ish dark blue-grey
@@ -167,32 +167,53 @@ _RGB_LUTS: dict[float, np.ndarray] = {}
 
 
 def _disk_light(directions, centre, radius, radiance):
-    c = np.asarray(centre, dtype=np.float64)
-    c /= np.linalg.norm(c)
-    angle = np.arccos(np.clip(directions @ c, -1.0, 1.0))
-    edge = np.clip((radius - angle) / (0.25 * radius) + 0.5, 0.0, 1.0)  # a soft rim
-    return radiance * edge
+    """A round light of ``radiance`` and angular ``radius`` (rad) about the unit ``centre``,
+    with a soft rim: full to 0.875 radius, nothing beyond 1.125 radius, linear in the angle
+    between."""
+    angle = np.arccos(np.clip(directions @ np.asarray(centre, dtype=np.float64), -1.0, 1.0))
+    return radiance * np.clip((radius - angle) / (0.25 * radius) + 0.5, 0.0, 1.0)
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, dtype=np.float64)
+    return v / np.linalg.norm(v)
+
+
+def studio(camera: Camera) -> dict:
+    """The preview's studio for ``camera``, in world directions (unit vectors): ``room`` (the
+    walls' radiance), ``glow`` (direction, radiance, angular width in rad: a Gaussian glow on
+    the wall behind the subject) and ``lights`` ((direction, angular radius in rad, radiance)
+    of each round light: overhead about the camera's ``up``, the soft box, the key light and
+    the rim light, placed in the camera's frame). Linear sRGB radiance, white = 1. The Cycles
+    route builds the same studio (``environment="lights"``)."""
+    _, right, up, forward = camera.basis()
+
+    def world(local):
+        return _unit(local[0] * right + local[1] * up + local[2] * forward)
+
+    glow, level, width = _BACK_GLOW
+    lights = [(_unit(camera.up), *_OVERHEAD)]
+    lights += [(world(centre), radius, radiance) for centre, radius, radiance in
+               (_SOFT_BOX, _KEY, _RIM)]
+    return {"room": _ROOM, "glow": (world(glow), level, width), "lights": lights}
 
 
 def studio_radiance(directions: np.ndarray, camera: Camera, lights: bool = True) -> np.ndarray:
     """Linear sRGB radiance (P, 3) seen along unit ``directions`` (P, 3) (world frame) in the
-    preview's studio, which is fixed to the camera: a dark room with a glow on the wall behind
-    the subject, a soft overhead light about the camera's ``up`` (what a film seen from above
-    mirrors), a large soft box behind the camera (what the film reflects where it faces the
-    camera), a small bright key light (the highlight) and a rim light behind the subject
-    (glints near the silhouette). ``lights=False``: the room alone, as the camera sees it
-    directly (the lights show only in reflections, like lights hidden from the camera in a
+    preview's studio (``studio``), which is fixed to the camera: a dark room with a glow on the
+    wall behind the subject, a soft overhead light about the camera's ``up`` (what a film seen
+    from above mirrors), a large soft box behind the camera (what the film reflects where it
+    faces the camera), a small bright key light (the highlight) and a rim light behind the
+    subject (glints near the silhouette). ``lights=False``: the room alone, as the camera sees
+    it directly (the lights show only in reflections, like lights hidden from the camera in a
     renderer)."""
-    _, right, up, forward = camera.basis()
-    local = np.stack([directions @ right, directions @ up, directions @ forward], axis=1)
-    glow, level, width = _BACK_GLOW
-    glow = np.asarray(glow) / np.linalg.norm(glow)
-    value = _ROOM + level * np.exp(-0.5 * (np.arccos(np.clip(local @ glow, -1.0, 1.0)) / width)
-                                   ** 2)
+    setting = studio(camera)
+    glow, level, width = setting["glow"]
+    value = setting["room"] + level * np.exp(
+        -0.5 * (np.arccos(np.clip(directions @ glow, -1.0, 1.0)) / width) ** 2)
     if lights:
-        value = value + _disk_light(directions, camera.up, *_OVERHEAD)
-        for centre, radius, radiance in (_SOFT_BOX, _KEY, _RIM):
-            value = value + _disk_light(local, centre, radius, radiance)
+        for centre, radius, radiance in setting["lights"]:
+            value = value + _disk_light(directions, centre, radius, radiance)
     return np.repeat(value[:, None], 3, axis=1)
 
 
