@@ -1,7 +1,8 @@
 """The README's pictures: every paper preset run (``lamella.runner``), one frame rendered at
-1280x720 and a short video at 640x360 from the run folder with ``lamella render``
-(``lamella.render`` only reads run folders; this module, which makes them, lives beside the
-runner): ``python -m lamella.gallery docs/images [NAME ...]``, or ``make pictures``.
+1280x720 by the preview and by Cycles, and a short video at 640x360 from the run folder with
+``lamella render`` (``lamella.render`` only reads run folders; this module, which makes them,
+lives beside the runner): ``python -m lamella.gallery docs/images [--engines preview,cycles]
+[NAME ...]``, or ``make pictures``.
 
 Each example runs at the paper's particle count (``--quality paper``) where that run takes
 minutes on 2 cores (``PAPER``), else at its default preset (the paper runs of the others take
@@ -39,14 +40,18 @@ FRAMES = {  # the frame that shows a preset's topology event, where it is not th
 }
 STILL = (1280, 720)
 VIDEO = (640, 360)
+CYCLES_SAMPLES = 16  # with the denoiser; about a minute per 1280x720 image on 2 cores
 
 
 def make_gallery(out_dir: Path, frames: int = 20, size: tuple[int, int] = STILL,
-                 names: tuple[str, ...] = PRESETS, video_size: tuple[int, int] | None = VIDEO
-                 ) -> list:
+                 names: tuple[str, ...] = PRESETS, video_size: tuple[int, int] | None = VIDEO,
+                 engines: tuple[str, ...] = ("preview", "cycles")) -> list:
     """Run each preset of ``names`` (its paper variant if in ``PAPER``) to the frame it shows
-    (``FRAMES``, else ``frames``) and write ``out_dir/NAME.png`` and, with ``video_size``,
-    ``out_dir/NAME.mp4`` of every frame up to it; returns the image paths."""
+    (``FRAMES``, else ``frames``) and write, with the "preview" engine, ``out_dir/NAME.png``
+    and (with ``video_size``) ``out_dir/NAME.mp4`` of every frame up to it, with "cycles"
+    ``out_dir/NAME_cycles.png``; returns the image paths."""
+    from lamella.render.blender import render_cycles
+
     out_dir.mkdir(parents=True, exist_ok=True)
     written, record = [], {}
     with tempfile.TemporaryDirectory() as scratch:
@@ -58,25 +63,40 @@ def make_gallery(out_dir: Path, frames: int = 20, size: tuple[int, int] = STILL,
             result = run(load_scene(name, quality=quality), folder, shown)
             wall = time.perf_counter() - start
             camera = CAMERAS.get(name)
-            images = render_run(folder, str(shown), size=size, camera=camera,
-                                out_dir=folder / "still")
-            target = out_dir / f"{name}.png"
-            shutil.copyfile(images[0], target)
-            if video_size is not None:
-                render_run(folder, None, size=video_size, camera=camera,
-                           out_dir=folder / "video", video=out_dir / f"{name}.mp4", fps=15)
             record[name] = {"quality": quality, "frame": shown,
                             "time_s": result["frames"][-1]["time"],
                             "particles": result["frames"][0]["particle_count"],
                             "run_wall_s": round(wall, 1)}
-            written.append(target)
-            print(f"{target}: {record[name]}", flush=True)
+            if "preview" in engines:
+                images = render_run(folder, str(shown), size=size, camera=camera,
+                                    out_dir=folder / "still")
+                written.append(out_dir / f"{name}.png")
+                shutil.copyfile(images[0], written[-1])
+                if video_size is not None:
+                    render_run(folder, None, size=video_size, camera=camera,
+                               out_dir=folder / "video", video=out_dir / f"{name}.mp4",
+                               fps=15)
+            if "cycles" in engines:
+                start = time.perf_counter()
+                images = render_cycles(folder, [shown], size=size, samples=CYCLES_SAMPLES,
+                                       out_dir=folder / "cycles", camera=camera)
+                written.append(out_dir / f"{name}_cycles.png")
+                shutil.copyfile(images[0], written[-1])
+                record[name]["cycles_wall_s"] = round(time.perf_counter() - start, 1)
+            print(f"{name}: {record[name]}", flush=True)
     gallery = out_dir / "gallery.json"
     old = json.loads(gallery.read_text()) if gallery.exists() else {}
-    gallery.write_text(json.dumps({**old, **record}, indent=1) + "\n")
+    merged = {key: {**old.get(key, {}), **value} for key, value in record.items()}
+    gallery.write_text(json.dumps({**old, **merged}, indent=1) + "\n")
     return written
 
 
 if __name__ == "__main__":
-    make_gallery(Path(sys.argv[1] if len(sys.argv) > 1 else "docs/images"),
-                 names=tuple(sys.argv[2:]) or PRESETS)
+    arguments = sys.argv[1:]
+    chosen = ("preview", "cycles")
+    if "--engines" in arguments:
+        at = arguments.index("--engines")
+        chosen = tuple(arguments[at + 1].split(","))
+        del arguments[at:at + 2]
+    make_gallery(Path(arguments[0] if arguments else "docs/images"),
+                 names=tuple(arguments[1:]) or PRESETS, engines=chosen)

@@ -153,7 +153,8 @@ def _version() -> str:
 
 
 def frame_attributes(sim: Simulation) -> dict[str, np.ndarray]:
-    """The per-particle attributes written for a frame (SI units; thickness also in nm)."""
+    """The per-particle attributes written for a frame (SI units; thickness also in nm; ``id``
+    the particle's identity, ``FilmState.ids``)."""
     state, ws = sim.state, sim.workspace
     return {
         "velocity": state.velocities,
@@ -167,6 +168,7 @@ def frame_attributes(sim: Simulation) -> dict[str, np.ndarray]:
         "surface_tension": ws.surface_tension,
         "mean_curvature": ws.mean_curvature,
         "kind": ws.wire.astype(np.int32),
+        "id": state.ids,
     }
 
 

@@ -63,6 +63,11 @@ class FilmState:
             compensation of the thickness.
         spacing: the nominal particle spacing the state was sampled at, m (sqrt of the area per
             particle), or None when unknown; then ``nominal_spacing`` estimates it.
+        ids: (N,) int64 identity of each particle, kept while it lives (the output's ``id``,
+            USD ``ids``: Houdini and Blender match points across frames by it); default 0..N-1.
+            Merged particles keep the first one's id, a split particle's second half and other
+            new particles get fresh ids from ``next_id``; an id is never reused.
+        next_id: the id the next new particle gets (default: max(ids) + 1).
     """
 
     positions: np.ndarray
@@ -75,6 +80,8 @@ class FilmState:
     flags: np.ndarray
     rims: tuple[Rim, ...] = field(default_factory=tuple)
     spacing: float | None = None
+    ids: np.ndarray | None = None
+    next_id: int | None = None
 
     def __post_init__(self) -> None:
         self.positions = as_array("positions", self.positions, ndim=2, width=3)
@@ -118,6 +125,14 @@ class FilmState:
         if self.spacing is not None and not (np.isfinite(self.spacing) and self.spacing > 0):
             raise ValueError(f"spacing: {self.spacing!r}; allowed: a finite value > 0 (m) or None")
         self.rims = tuple(self.rims)
+        ids = np.arange(n, dtype=np.int64) if self.ids is None else np.asarray(self.ids)
+        if ids.shape != (n,) or (ids.size and not np.issubdtype(ids.dtype, np.integer)):
+            raise ValueError(f"ids: shape {ids.shape} of {ids.dtype}; allowed: ({n},) integers")
+        self.ids = np.ascontiguousarray(ids, dtype=np.int64)
+        highest = int(self.ids.max()) + 1
+        self.next_id = highest if self.next_id is None else int(self.next_id)
+        if self.next_id < highest:
+            raise ValueError(f"next_id: {self.next_id}; allowed: > max(ids) = {highest - 1}")
 
     @property
     def count(self) -> int:
@@ -158,6 +173,8 @@ class FilmState:
             flags=self.flags.copy(),
             rims=self.rims,
             spacing=self.spacing,
+            ids=self.ids.copy(),
+            next_id=self.next_id,
         )
 
     @classmethod

@@ -13,7 +13,8 @@ from lamella.scene import load_scene
 from lamella.scene.builders import build_simulation
 from lamella.state import FilmState
 
-FILM_ARRAYS = [f.name for f in dataclasses.fields(FilmState) if f.name not in ("rims", "spacing")]
+FILM_ARRAYS = [f.name for f in dataclasses.fields(FilmState)
+               if f.name not in ("rims", "spacing", "next_id")]
 
 BUBBLE = {"output.frame_time": 5e-4, "geometry.spacing": 1.25e-3}  # 800 particles, one gas
 CATENOID = {"output.frame_time": 2e-4, "geometry.spacing": 1.2e-3}  # 484 particles, 106 on wires
@@ -24,7 +25,7 @@ def without(state: FilmState, drop: np.ndarray) -> FilmState:
     keep = np.ones(state.count, dtype=bool)
     keep[drop] = False
     return FilmState(**{name: getattr(state, name)[keep] for name in FILM_ARRAYS},
-                     rims=state.rims, spacing=state.spacing)
+                     rims=state.rims, spacing=state.spacing, next_id=state.next_id)
 
 
 def droplets(m: int) -> DropletState:

@@ -124,11 +124,14 @@ def test_render_run_draws_the_droplet_files(tmp_path):
 def test_cycles_renders_droplets_as_water_spheres(tmp_path):
     folder = write_run(tmp_path / "run", frames=1)
     camera = Camera((0.0, -0.004, 0.03), (0.0, 0.0, 0.0), fov_deg=35.0)
+    # the bright "studio" world (white light around the view, exposure 10), where a clear drop
+    # stands out; in the default dark "lights" studio it shows only as small glints
+    bright = {"environment": "studio", "exposure": 10.0}
     bare = render_cycles(folder, size=(64, 48), samples=8, camera=camera,
-                         out_dir=tmp_path / "bare")
+                         out_dir=tmp_path / "bare", **bright)
     write_droplets(folder, 0, [CENTRE, -CENTRE + [0, 0, 0.004]], [1.2e-3, 8e-4])
     drops = render_cycles(folder, size=(64, 48), samples=8, camera=camera,
-                          out_dir=tmp_path / "drops")
+                          out_dir=tmp_path / "drops", **bright)
     a, b = (imageio.imread(p)[..., :3].astype(float) for p in (bare[0], drops[0]))
     row, col = pixel(camera, CENTRE, 64, 48)
     near = np.abs(a - b)[max(row - 3, 0):row + 4, max(col - 3, 0):col + 4]

@@ -1,6 +1,7 @@
 """Checkpoints: a ``SimState`` to an ``.npz`` file and back, bit for bit.
 
-The file holds the film's arrays, the droplets', each gas's particle indices and mesh (format 3),
+The file holds the film's arrays (with the particles' ids and, in ``meta``, the next id: format
+4), the droplets', each gas's particle indices and mesh (format 3 added them),
 the stored derived fields (``SimState.fields`` says why they are stored), and one JSON ``meta``
 entry with the clock (floats as hex, so that they round-trip exactly), the event counts, the
 random stream's state and the gases' scalars, plus a SHA-256 digest of all of it that
@@ -33,7 +34,7 @@ from lamella.workspace import Fields
 __all__ = ["CHECKPOINT_FORMAT", "CheckpointError", "checkpoint_digest", "jsonable",
            "load_checkpoint", "save_checkpoint"]
 
-CHECKPOINT_FORMAT = 3
+CHECKPOINT_FORMAT = 4
 """2: the fields are named as ``lamella.workspace.Fields`` names them (1: the first names)."""
 _FILM_FIELDS = ("positions", "velocities", "normals", "tangent1", "volumes", "thickness",
                 "surfactant_amount", "flags")
@@ -41,7 +42,8 @@ _DROPLET_FIELDS = ("positions", "velocities", "volumes", "surfactant_amount")
 MAX_FRAME = 10**8
 """The largest output frame number a checkpoint may hold (no run writes that many frames)."""
 _META_KEYS = ("format", "lamella", "scene_hash", "frame", "time", "steps", "dt", "dt_bound",
-              "last_acceleration", "events", "spacing", "film_gone", "random_state", "gas")
+              "last_acceleration", "events", "spacing", "film_gone", "random_state", "gas",
+              "next_id")
 _GAS_KEYS = ("outside_pressure", "constant", "adiabatic_index", "pressure_excess", "volume",
              "volume_offset", "reference")
 _NAME = re.compile(r"checkpoint_(\d+)\.npz")
@@ -85,6 +87,7 @@ def save_checkpoint(path: Path, state: SimState, frame: int, scene_hash: str) ->
     """Write ``state`` as output frame ``frame`` of the scene ``scene_hash`` to ``path``
     (.npz), atomically."""
     arrays = {name: getattr(state.film, name) for name in _FILM_FIELDS}
+    arrays["ids"] = state.film.ids
     arrays.update({f"droplet_{name}": getattr(state.droplets, name) for name in _DROPLET_FIELDS})
     for k, gas in enumerate(state.gases):
         arrays[f"gas{k}_particles"] = gas.particles
@@ -98,6 +101,7 @@ def save_checkpoint(path: Path, state: SimState, frame: int, scene_hash: str) ->
         "frame": frame, "time": clock.time.hex(), "steps": clock.steps, "dt": clock.dt.hex(),
         "dt_bound": clock.dt_bound, "last_acceleration": clock.last_acceleration.hex(),
         "events": state.events, "spacing": state.film.spacing, "film_gone": state.film_gone,
+        "next_id": state.film.next_id,
         "random_state": state.rng.bit_generator.state,
         "gas": [{"outside_pressure": g.outside_pressure.hex(), "constant": g.constant.hex(),
                  "adiabatic_index": g.adiabatic_index.hex(),
@@ -210,6 +214,8 @@ def _check_meta(path: Path, meta: object) -> int:
     named = _NAME.fullmatch(Path(path).name)
     if named and int(named[1]) != frame:
         raise _bad(path, f"it holds frame {frame}, its name says frame {int(named[1])}")
+    if not _integer(meta["next_id"]) or meta["next_id"] < 1:
+        raise _bad(path, f"next_id is {meta['next_id']!r}; allowed: an integer >= 1")
     _hex(path, "time", meta["time"], 0.0)
     _hex(path, "dt", meta["dt"], 0.0)
     _hex(path, "last_acceleration", meta["last_acceleration"], 0.0)
@@ -253,6 +259,7 @@ def _check_arrays(path: Path, contents: dict[str, np.ndarray], meta: dict) -> No
                *(f"gas{k}_triangles" for k in range(len(meta["gas"]))))
     expected: dict[str, tuple[str, str]] = {  # name -> (dtype, rows: N film, M droplets, K any)
         **{name: ("<u4" if name == "flags" else "<f8", "N") for name in _FILM_FIELDS},
+        "ids": ("<i8", "N"),
         **{f"droplet_{name}": ("<f8", "M") for name in _DROPLET_FIELDS},
         **{f"gas{k}_particles": ("int", "K") for k in range(len(meta["gas"]))},
         **{f"gas{k}_triangles": ("int", "K") for k in range(len(meta["gas"]))},
@@ -296,7 +303,8 @@ def _state(path: Path, contents: dict[str, np.ndarray], meta: dict, model: Model
                   dt=float.fromhex(meta["dt"]), dt_bound=meta["dt_bound"],
                   last_acceleration=float.fromhex(meta["last_acceleration"]))
     film = FilmState(**{name: contents[name] for name in _FILM_FIELDS},
-                     rims=model.rims_at(clock.time), spacing=meta["spacing"])
+                     rims=model.rims_at(clock.time), spacing=meta["spacing"],
+                     ids=contents["ids"], next_id=meta["next_id"])
     droplets = DropletState(*(contents[f"droplet_{name}"] for name in _DROPLET_FIELDS))
     gases = [EnclosedGas(
         contents[f"gas{k}_particles"], float.fromhex(g["outside_pressure"]),

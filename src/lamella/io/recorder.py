@@ -301,7 +301,8 @@ class UsdWriter(Writer):
             normals = data["normal"].reshape(-1, 3)
             self.usd.add_frame(frame, positions, normals, data["velocity"].reshape(-1, 3),
                                np.full(len(positions), width),
-                               {k: v for k, v in data.items() if k not in ("velocity", "normal")})
+                               {k: v for k, v in data.items()
+                                if k not in ("velocity", "normal", "id")}, ids=data.get("id"))
             surface = self.out_dir / frame_file("surface", frame)
             if mesh and surface.is_file():
                 points, mesh_data, _ = read_vtp(surface)
@@ -319,9 +320,11 @@ class UsdWriter(Writer):
         self.usd.save()
 
     def write_frame(self, frame: int, view: FrameView) -> None:
-        primvars = {k: v for k, v in view.attributes.items() if k not in ("velocity", "normal")}
+        primvars = {k: v for k, v in view.attributes.items()
+                    if k not in ("velocity", "normal", "id")}
         self.usd.add_frame(frame, view.positions, view.normals, view.velocities,
-                           np.full(view.positions.shape[0], view.spacing), primvars)
+                           np.full(view.positions.shape[0], view.spacing), primvars,
+                           ids=view.attributes.get("id"))
         if view.triangles is not None:
             self.usd.add_mesh(frame, view.positions, view.triangles,
                               {"thickness_nm": view.attributes["thickness_nm"]},

@@ -512,6 +512,7 @@ class UsdPointsWriter:
         velocities: np.ndarray,
         widths: np.ndarray,
         primvars: dict[str, np.ndarray] | None = None,
+        ids: np.ndarray | None = None,
     ) -> None:
         """Author the time samples of one frame at time code ``frame``.
 
@@ -525,6 +526,8 @@ class UsdPointsWriter:
                 float -> float[] / float{k}[], int, uint or bool -> int[] / int{k}[] (values
                 must fit in int32). Names must be USD identifiers and not one of points,
                 normals, velocities, widths.
+            ids: (N,) integer identities of the particles (``UsdGeomPoints.ids``, int64: what
+                Houdini and Blender match points across frames by), or None.
 
         Raises:
             ValueError: a shape, value, type or name is wrong (the message names it).
@@ -545,6 +548,13 @@ class UsdPointsWriter:
         self.points.CreateNormalsAttr().Set(Vt.Vec3fArray.FromNumpy(normal), time)
         self.points.CreateVelocitiesAttr().Set(Vt.Vec3fArray.FromNumpy(velocity), time)
         self.points.CreateWidthsAttr().Set(width_array, time)
+        if ids is not None:
+            identity = np.ascontiguousarray(ids, dtype=np.int64).reshape(-1)
+            if identity.shape != (n,):
+                raise ValueError(f"ids: shape {np.shape(ids)}; allowed: ({n},)")
+            self.points.CreateIdsAttr().Set(Vt.Int64Array.FromNumpy(identity), time)
+        elif self.points.GetIdsAttr().GetNumTimeSamples():
+            self.points.GetIdsAttr().Set(Sdf.ValueBlock(), time)
         extent = UsdGeom.Points.ComputeExtent(point_array, width_array)
         self.points.CreateExtentAttr().Set(extent, time)
         _set_primvars(self._primvars, values, time, earlier)

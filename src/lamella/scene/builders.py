@@ -137,6 +137,8 @@ def build_state(scene: Scene) -> FilmState:
         flags=state.flags,
         rims=tuple(rims),
         spacing=state.spacing,
+        ids=state.ids,
+        next_id=state.next_id,
     )
     if film.upper_thickness is not None:
         upper = placed.positions[:, 2] > 0.0

@@ -37,5 +37,6 @@ def transport(model: Model, state: SimState, ws: Workspace, positions: np.ndarra
         positions=positions, velocities=velocities, normals=ws.normals,
         tangent1=surface.tangent1, volumes=film.volumes, thickness=thickness,
         surfactant_amount=amounts, flags=film.flags,
-        rims=model.rims_at(state.clock.time + dt), spacing=film.spacing,
+        rims=model.rims_at(state.clock.time + dt), spacing=film.spacing, ids=film.ids,
+        next_id=film.next_id,
     )

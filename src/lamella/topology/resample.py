@@ -111,8 +111,13 @@ def resample(state: FilmState, areas: np.ndarray, spacing: float, *, split_facto
     for name in ("velocities", "normals", "tangent1", "thickness", "flags"):
         halves[name] = np.concatenate([getattr(state, name)[s]] * 2)
     origin.append(np.concatenate([s, s]))
+    # ids: kept particles theirs, a merged pair its first one's, a split particle's first half
+    # its own and its second half a fresh one
+    fresh = state.next_id + np.arange(len(s), dtype=np.int64)
+    ids = np.concatenate([state.ids[keep], state.ids[i], state.ids[s], fresh])
     new = FilmState(**{name: np.concatenate([fields[name], merged[name], halves[name]])
-                       for name in fields}, rims=state.rims, spacing=state.spacing)
+                       for name in fields}, rims=state.rims, spacing=state.spacing, ids=ids,
+                    next_id=state.next_id + len(s))
     return Resampled(new, inserted=int(split.sum()), merged=len(pairs),
                      origin=np.concatenate(origin).astype(np.int64), merged_pairs=pairs)
 

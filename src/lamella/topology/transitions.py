@@ -33,9 +33,11 @@ _FIELDS = ("positions", "velocities", "normals", "tangent1", "volumes", "thickne
 
 
 def select_particles(state: FilmState, keep: np.ndarray) -> FilmState:
-    """The film particles where the boolean mask ``keep`` is true (rims and spacing kept)."""
+    """The film particles where the boolean mask ``keep`` is true (rims, spacing, ids and the
+    id counter kept)."""
     return FilmState(**{name: getattr(state, name)[keep] for name in _FIELDS},
-                     rims=state.rims, spacing=state.spacing)
+                     rims=state.rims, spacing=state.spacing, ids=state.ids[keep],
+                     next_id=state.next_id)
 
 
 def to_droplets(state: FilmState, drops: DropletState, convert: np.ndarray
