@@ -1,5 +1,6 @@
 """Particle ids (``FilmState.ids``): kept through every step and topology change, fresh for new
-particles and never reused, saved in checkpoints, written to frames and to USD ``ids``."""
+particles and never reused, saved in checkpoints, written to frames and to USD ``ids``; and
+the rest of what DCC tools read from the USD file: a display colour and a preview material."""
 
 import numpy as np
 import pytest
@@ -68,17 +69,35 @@ def test_a_burst_keeps_ids_unique_and_never_reuses_one(tmp_path):
     assert len(seen) > len(previous)  # particles left the film (droplets) on the way
 
 
-def test_usd_points_carry_the_ids(tmp_path):
+def test_usd_points_carry_ids_a_display_colour_and_the_soap_film_material(tmp_path):
     pytest.importorskip("pxr")
-    from pxr import Usd, UsdGeom
+    from pxr import Sdf, Usd, UsdGeom, UsdShade
 
-    from lamella.io.usd import PARTICLES_PATH
-    scene = load_scene("bubble_burst", {"geometry.spacing": 1e-3, "output.frames": 3,
-                                        "output.mesh": False})
+    from lamella.io.usd import MATERIAL_PATH, PARTICLES_PATH, SURFACE_PATH
+    from lamella.render.interference import display_color, film_color
+
+    scene = load_scene("bubble_burst", {"geometry.spacing": 1e-3, "output.frames": 3})
     run(scene, tmp_path / "run")
     stage = Usd.Stage.Open(str(tmp_path / "run" / "film.usdc"))
     points = UsdGeom.Points(stage.GetPrimAtPath(PARTICLES_PATH))
+    colour = UsdGeom.PrimvarsAPI(points).GetPrimvar("displayColor")
+    assert colour.GetTypeName() == Sdf.ValueTypeNames.Color3fArray
     for k in (0, 3):
         _, data, _ = read_vtp(tmp_path / "run" / "frames" / f"frame_{k:05d}.vtp")
-        stored = np.asarray(points.GetIdsAttr().Get(k))
-        np.testing.assert_array_equal(stored, data["id"].astype(np.int64))
+        np.testing.assert_array_equal(np.asarray(points.GetIdsAttr().Get(k)),
+                                      data["id"].astype(np.int64))
+        np.testing.assert_allclose(np.asarray(colour.Get(k)),
+                                   display_color(data["thickness"].astype(np.float64)),
+                                   rtol=0, atol=1e-6)
+    # linear: film_color's sRGB, decoded
+    srgb = film_color(5e-7, 0.0)
+    linear = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+    np.testing.assert_allclose(display_color(5e-7), linear, atol=1e-9)
+    for path in (PARTICLES_PATH, SURFACE_PATH):
+        bound, _ = UsdShade.MaterialBindingAPI(stage.GetPrimAtPath(path)).ComputeBoundMaterial()
+        assert bound.GetPath() == MATERIAL_PATH, path
+    shader = UsdShade.Shader(stage.GetPrimAtPath(f"{MATERIAL_PATH}/surface"))
+    assert shader.GetIdAttr().Get() == "UsdPreviewSurface"
+    source = shader.GetInput("diffuseColor").GetConnectedSources()[0][0].source
+    reader = UsdShade.Shader(source.GetPrim())
+    assert reader.GetInput("varname").Get() == "displayColor"

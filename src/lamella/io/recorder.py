@@ -39,6 +39,7 @@ from lamella.io.ply import write_ply
 from lamella.io.runrecord import RunRecordError
 from lamella.io.vtk import write_droplets_vtp, write_mesh_vtp, write_pvd, write_vtp
 from lamella.mesh import film_mesh, mesh_support_radius
+from lamella.render.interference import display_color
 
 if TYPE_CHECKING:
     from lamella.scene.schema import Output
@@ -240,8 +241,10 @@ class PlyWriter(Writer):
 
 
 class UsdWriter(Writer):
-    """``film.usdc``: the particles (widths = the spacing; every attribute but velocity and
-    normal as a primvar), the mesh with ``thickness_nm`` when the frame has one, and the
+    """``film.usdc``: the particles (widths = the spacing; ids; every attribute but velocity,
+    normal and id as a primvar, and ``displayColor``, the film's interference colour face on,
+    ``interference.display_color``), the mesh with ``thickness_nm`` and ``displayColor`` when
+    the frame has one (bound to a soap-film preview material, ``lamella.io.usd``), and the
     droplets, as one layer per frame ``frames/film_NNNNN.usdc`` that the small top-level
     ``film.usdc`` refers to as USD value clips (``lamella.io.usd``), with the clip manifest
     ``frames/film_manifest.usda``; memory stays flat and each frame is saved alone.
@@ -299,15 +302,18 @@ class UsdWriter(Writer):
                     raise ValueError(f"{self.out_dir / name}: no {key!r} point data")
             width = spacing if spacing is not None else float(np.sqrt(np.median(data["area"])))
             normals = data["normal"].reshape(-1, 3)
+            colour = display_color(np.asarray(data["thickness"], dtype=np.float64))
             self.usd.add_frame(frame, positions, normals, data["velocity"].reshape(-1, 3),
                                np.full(len(positions), width),
-                               {k: v for k, v in data.items()
-                                if k not in ("velocity", "normal", "id")}, ids=data.get("id"))
+                               {**{k: v for k, v in data.items()
+                                   if k not in ("velocity", "normal", "id")},
+                                "displayColor": colour}, ids=data.get("id"))
             surface = self.out_dir / frame_file("surface", frame)
             if mesh and surface.is_file():
                 points, mesh_data, _ = read_vtp(surface)
                 self.usd.add_mesh(frame, points, read_vtp_polys(surface),
-                                  {"thickness_nm": mesh_data["thickness_nm"]},
+                                  {"thickness_nm": mesh_data["thickness_nm"],
+                                   "displayColor": colour},
                                   normals=mesh_data["normal"].reshape(-1, 3))
             drops = self.out_dir / frame_file("droplets", frame)
             if drops.is_file():
@@ -320,15 +326,18 @@ class UsdWriter(Writer):
         self.usd.save()
 
     def write_frame(self, frame: int, view: FrameView) -> None:
-        primvars = {k: v for k, v in view.attributes.items()
-                    if k not in ("velocity", "normal", "id")}
+        # from the thickness as the frame file holds it (float32), so that a layer rebuilt
+        # from the frame files is the same
+        colour = display_color(np.float32(view.attributes["thickness"]).astype(np.float64))
+        primvars = {**{k: v for k, v in view.attributes.items()
+                       if k not in ("velocity", "normal", "id")}, "displayColor": colour}
         self.usd.add_frame(frame, view.positions, view.normals, view.velocities,
                            np.full(view.positions.shape[0], view.spacing), primvars,
                            ids=view.attributes.get("id"))
         if view.triangles is not None:
             self.usd.add_mesh(frame, view.positions, view.triangles,
-                              {"thickness_nm": view.attributes["thickness_nm"]},
-                              normals=view.normals)
+                              {"thickness_nm": view.attributes["thickness_nm"],
+                               "displayColor": colour}, normals=view.normals)
         d = view.droplets
         self.usd.add_droplets(frame, view.droplet_positions, d["velocity"], d["radius"],
                               {k: d[k] for k in ("volume", "surfactant_amount")})

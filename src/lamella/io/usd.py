@@ -72,6 +72,12 @@ SURFACE_PATH = "/film/surface"
 """The prim path of the film's triangle mesh (``UsdPointsWriter.add_mesh``)."""
 
 DROPLETS_PATH = "/film/droplets"
+MATERIAL_PATH = "/film/soap_film"
+"""A ``UsdPreviewSurface`` bound to the particles and the mesh: their ``displayColor`` (the
+film's interference colour face on) as diffuse colour, mostly transparent (opacity 0.2),
+smooth, IOR 1.33. UsdPreviewSurface has no thin-film interference: a viewport shows the colour
+the film has face on; ``lamella render --engine cycles`` renders the thin film itself."""
+SOAP_FILM_OPACITY = 0.2
 """The prim path of the droplets (``UsdPointsWriter.add_droplets``)."""
 
 _SUFFIXES = (".usdc", ".usd", ".usda")
@@ -397,6 +403,7 @@ class UsdPointsWriter:
             self.points = UsdGeom.Points.Define(self.stage, PARTICLES_PATH)
             self.points.SetWidthsInterpolation(UsdGeom.Tokens.vertex)
             self.points.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+            _bind_soap_film(self.stage, self.points.GetPrim())
         else:
             self.stage = Usd.Stage.Open(source)
             self.points = _particles(self.path, self.stage)
@@ -610,6 +617,7 @@ class UsdPointsWriter:
             mesh.CreateDoubleSidedAttr().Set(True)
             mesh.CreateOrientationAttr().Set(UsdGeom.Tokens.rightHanded)
             mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+            _bind_soap_film(self.stage, mesh.GetPrim())
             earlier = [t for t in self.points.GetPointsAttr().GetTimeSamples()
                        if t != time.GetValue()]
             for t in earlier:  # USD would hold the first mesh back to the earlier frames
@@ -729,6 +737,8 @@ class UsdPointsWriter:
         if components not in table:
             raise ValueError(f"{where}: {components} components; USD primvars take 1 to 4")
         type_name, vt_class = table[components]
+        if name == "displayColor" and array.dtype.kind == "f" and components == 3:
+            type_name = Sdf.ValueTypeNames.Color3fArray  # the standard display colour
         data = np.ascontiguousarray(array, dtype=dtype)
         return name, type_name, vt_class.FromNumpy(data)
 
@@ -807,6 +817,29 @@ class UsdPointsWriter:
                     Path(os.path.relpath(manifest, self.path.parent)).as_posix()),
             }})
         _export(top, self.path)
+
+
+def _bind_soap_film(stage: Usd.Stage, prim: Usd.Prim) -> None:
+    """Bind the soap-film preview material (``MATERIAL_PATH``, defined on first use) to
+    ``prim``."""
+    from pxr import UsdShade
+
+    material = UsdShade.Material.Get(stage, MATERIAL_PATH)
+    if not material:
+        material = UsdShade.Material.Define(stage, MATERIAL_PATH)
+        shader = UsdShade.Shader.Define(stage, f"{MATERIAL_PATH}/surface")
+        shader.CreateIdAttr("UsdPreviewSurface")
+        reader = UsdShade.Shader.Define(stage, f"{MATERIAL_PATH}/display_color")
+        reader.CreateIdAttr("UsdPrimvarReader_float3")
+        reader.CreateInput("varname", Sdf.ValueTypeNames.String).Set("displayColor")
+        reader.CreateOutput("result", Sdf.ValueTypeNames.Float3)
+        shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(
+            reader.ConnectableAPI(), "result")
+        shader.CreateInput("opacity", Sdf.ValueTypeNames.Float).Set(SOAP_FILM_OPACITY)
+        shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(0.05)
+        shader.CreateInput("ior", Sdf.ValueTypeNames.Float).Set(1.33)
+        material.CreateSurfaceOutput().ConnectToSource(shader.ConnectableAPI(), "surface")
+    UsdShade.MaterialBindingAPI.Apply(prim).Bind(material)
 
 
 def add_usd_mesh(

@@ -3,6 +3,7 @@
 from lamella.render.interference import (
     DEFAULT_EXPOSURE,
     color_table,
+    display_color,
     film_color,
     film_reflectance,
     film_reflectance_rgb,
@@ -14,6 +15,7 @@ from lamella.render.interference import (
 __all__ = [
     "DEFAULT_EXPOSURE",
     "color_table",
+    "display_color",
     "film_color",
     "film_reflectance",
     "film_reflectance_rgb",

@@ -29,6 +29,7 @@ from lamella.io.atomic import atomic_write_text
 __all__ = [
     "DEFAULT_EXPOSURE",
     "color_table",
+    "display_color",
     "film_color",
     "film_reflectance",
     "film_reflectance_rgb",
@@ -182,6 +183,28 @@ def film_color(thickness_m: ArrayLike, angle_rad: ArrayLike = 0.0, n_film: Array
     """
     exposure = float(_checked(exposure, "exposure", 0.0, low_open=True))
     return _xyz_to_srgb(film_xyz(thickness_m, angle_rad, n_film), exposure)
+
+
+_DISPLAY: dict[float, NDArray[np.float64]] = {}
+_DISPLAY_STEP = 2e-9  # m
+
+
+def display_color(thickness_m: ArrayLike) -> NDArray[np.float64]:
+    """A display colour (..., 3) in LINEAR sRGB of films of ``thickness_m`` (m): ``film_color``
+    face on at its default exposure, decoded from the sRGB transfer function (what USD's
+    ``displayColor`` and DCC viewports expect), linear in a table at 2 nm steps."""
+    h = _checked(thickness_m, "thickness_m", 0.0, unit=" m")
+    top = max(3e-6, math.ceil(float(np.max(h, initial=0.0)) / 1e-6) * 1e-6)
+    if top not in _DISPLAY:
+        grid = np.arange(0.0, top + 2 * _DISPLAY_STEP, _DISPLAY_STEP)
+        srgb = film_color(grid, 0.0)
+        _DISPLAY[top] = np.where(srgb <= 0.04045, srgb / 12.92,
+                                 ((srgb + 0.055) / 1.055) ** 2.4)
+    table = _DISPLAY[top]
+    x = np.clip(h / _DISPLAY_STEP, 0.0, len(table) - 1.000001)
+    i = x.astype(int)
+    f = (x - i)[..., None]
+    return (1.0 - f) * table[i] + f * table[i + 1]
 
 
 def color_table(max_thickness_m: float = 1.5e-6, samples: int = 1501, angle_rad: float = 0.0,
