@@ -110,3 +110,22 @@ def test_a_thickness_pattern_shows_as_colour_variation(disk):
     print(f"chromaticity spread over the film's middle: uniform {spread['uniform']:.4f}, "
           f"patterned {spread['patterned']:.4f}")
     assert spread["patterned"] > 3.0 * spread["uniform"]
+
+
+def test_thick_films_show_their_incoherent_white(disk):
+    """A wet film (tens of um) reflects white, the same at any thickness beyond the coherent
+    limit (and the reflectance table is built once, whatever the thickness)."""
+    film, areas, camera = disk
+    images = [render_film(film.positions, film.normals, areas, np.full(film.count, h), camera,
+                          *SIZE)[0] for h in (2e-5, 5e-5)]
+    black, _ = render_film(film.positions, film.normals, areas, np.zeros(film.count), camera,
+                           *SIZE)
+    centre = (SIZE[1] // 2, SIZE[0] // 2)
+    mirrored = studio_radiance(-np.asarray([[0.0, 0.0, -1.0]]), camera)[0]
+    behind = _linear(black[centre])
+    reflect = (_linear(images[0][centre]) - behind) / (mirrored - behind)
+    r1 = ((1.33 - 1.0) / (1.33 + 1.0)) ** 2  # one face, normal incidence
+    print(f"20 um face on: reflectance {np.round(reflect, 4)}; incoherent 2 R1 / (1 + R1) = "
+          f"{2 * r1 / (1 + r1):.4f}")
+    np.testing.assert_array_equal(images[0], images[1])
+    np.testing.assert_allclose(reflect, 2 * r1 / (1 + r1), rtol=0.03)

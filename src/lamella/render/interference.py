@@ -185,26 +185,35 @@ def film_color(thickness_m: ArrayLike, angle_rad: ArrayLike = 0.0, n_film: Array
     return _xyz_to_srgb(film_xyz(thickness_m, angle_rad, n_film), exposure)
 
 
-_DISPLAY: dict[float, NDArray[np.float64]] = {}
+_DISPLAY: list[NDArray[np.float64]] = []
 _DISPLAY_STEP = 2e-9  # m
+DISPLAY_COHERENT_LIMIT = 4e-6
+"""Above this thickness (m) ``display_color`` gives the film's incoherent colour (white): the
+mean of ``film_color`` over the 0.6 um above it, about ten fringes across the spectrum."""
 
 
 def display_color(thickness_m: ArrayLike) -> NDArray[np.float64]:
     """A display colour (..., 3) in LINEAR sRGB of films of ``thickness_m`` (m): ``film_color``
     face on at its default exposure, decoded from the sRGB transfer function (what USD's
-    ``displayColor`` and DCC viewports expect), linear in a table at 2 nm steps."""
+    ``displayColor`` and DCC viewports expect), linear in a table at 2 nm steps up to
+    ``DISPLAY_COHERENT_LIMIT`` and the incoherent (white) colour beyond."""
     h = _checked(thickness_m, "thickness_m", 0.0, unit=" m")
-    top = max(3e-6, math.ceil(float(np.max(h, initial=0.0)) / 1e-6) * 1e-6)
-    if top not in _DISPLAY:
-        grid = np.arange(0.0, top + 2 * _DISPLAY_STEP, _DISPLAY_STEP)
-        srgb = film_color(grid, 0.0)
-        _DISPLAY[top] = np.where(srgb <= 0.04045, srgb / 12.92,
-                                 ((srgb + 0.055) / 1.055) ** 2.4)
-    table = _DISPLAY[top]
-    x = np.clip(h / _DISPLAY_STEP, 0.0, len(table) - 1.000001)
+    if not _DISPLAY:
+        grid = np.arange(0.0, DISPLAY_COHERENT_LIMIT + 0.5 * _DISPLAY_STEP, _DISPLAY_STEP)
+
+        def linear(srgb):
+            return np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+
+        thick = np.linspace(DISPLAY_COHERENT_LIMIT, DISPLAY_COHERENT_LIMIT + 6e-7, 301)
+        _DISPLAY.append(np.concatenate([linear(film_color(grid, 0.0)),
+                                        linear(film_color(thick, 0.0)).mean(axis=0)[None]]))
+    table = _DISPLAY[0]
+    coherent = len(table) - 2
+    x = np.clip(h / _DISPLAY_STEP, 0.0, coherent - 1e-6)
     i = x.astype(int)
     f = (x - i)[..., None]
-    return (1.0 - f) * table[i] + f * table[i + 1]
+    out = (1.0 - f) * table[i] + f * table[i + 1]
+    return np.where((h > DISPLAY_COHERENT_LIMIT)[..., None], table[-1], out)
 
 
 def color_table(max_thickness_m: float = 1.5e-6, samples: int = 1501, angle_rad: float = 0.0,

@@ -164,6 +164,9 @@ _LAYERS = 2  # film layers composited per pixel (a bubble's front and back)
 _LUT_STEP = 2e-9  # thickness step of the reflectance table, m
 _LUT_ANGLES = 32  # view-angle samples, 0 to 89.5 degrees
 _RGB_LUTS: dict[float, np.ndarray] = {}
+COHERENT_LIMIT = 4e-6
+"""Films thicker than this (m) are shown with their incoherent reflectance: at 4 um about ten
+interference fringes cross the visible spectrum, which the eye averages to white."""
 
 
 def _disk_light(directions, centre, radius, radiance):
@@ -217,26 +220,41 @@ def studio_radiance(directions: np.ndarray, camera: Camera, lights: bool = True)
     return np.repeat(value[:, None], 3, axis=1)
 
 
-def _reflectance_table(max_thickness: float) -> tuple[np.ndarray, np.ndarray]:
+def _reflectance_table() -> tuple[np.ndarray, np.ndarray]:
+    """(table (S + 1, A, 3), angles (A,) rad): ``film_reflectance_rgb`` at 0 to
+    ``COHERENT_LIMIT`` in 2 nm steps, and a last row for thicker films: the mean over a
+    thickness range of 0.6 um above the limit (about ten fringes across the visible spectrum),
+    the incoherent reflectance of a thick film (white, its Fresnel sum)."""
     from lamella.render.interference import film_reflectance_rgb
 
-    top = max(3e-6, math.ceil(max_thickness / 1e-6) * 1e-6)
-    if top not in _RGB_LUTS:
-        thickness = np.arange(0.0, top + _LUT_STEP, _LUT_STEP)
+    if not _RGB_LUTS:
+        thickness = np.arange(0.0, COHERENT_LIMIT + 0.5 * _LUT_STEP, _LUT_STEP)
+        thick = np.linspace(COHERENT_LIMIT, COHERENT_LIMIT + 6e-7, 301)
         angles = np.linspace(0.0, math.radians(89.5), _LUT_ANGLES)
-        _RGB_LUTS[top] = np.stack([film_reflectance_rgb(thickness, a) for a in angles], axis=1)
-    return _RGB_LUTS[top], np.linspace(0.0, math.radians(89.5), _LUT_ANGLES)
+        rows = [np.concatenate([film_reflectance_rgb(thickness, a),
+                                film_reflectance_rgb(thick, a).mean(axis=0)[None]])
+                for a in angles]
+        _RGB_LUTS[0.0] = np.stack(rows, axis=1)
+    return _RGB_LUTS[0.0], np.linspace(0.0, math.radians(89.5), _LUT_ANGLES)
 
 
 def _reflectance(thickness: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Linear sRGB reflectance (P, 3), bilinear in the table of ``film_reflectance_rgb``."""
-    table, grid = _reflectance_table(float(thickness.max()) if thickness.size else 0.0)
-    x = np.clip(thickness / _LUT_STEP, 0, table.shape[0] - 1.000001)
+    """Linear sRGB reflectance (P, 3), bilinear in ``_reflectance_table`` (films thicker than
+    ``COHERENT_LIMIT`` take its incoherent row)."""
+    table, grid = _reflectance_table()
+    coherent = table.shape[0] - 2  # the last coherent row
+    x = np.clip(thickness / _LUT_STEP, 0, coherent - 1e-6)
     y = np.clip(angles / grid[-1] * (len(grid) - 1), 0, len(grid) - 1.000001)
     i, j = x.astype(int), y.astype(int)
     fx, fy = (x - i)[:, None], (y - j)[:, None]
-    return ((1 - fx) * (1 - fy) * table[i, j] + fx * (1 - fy) * table[i + 1, j]
-            + (1 - fx) * fy * table[i, j + 1] + fx * fy * table[i + 1, j + 1])
+    out = ((1 - fx) * (1 - fy) * table[i, j] + fx * (1 - fy) * table[i + 1, j]
+           + (1 - fx) * fy * table[i, j + 1] + fx * fy * table[i + 1, j + 1])
+    thick = thickness > COHERENT_LIMIT
+    if thick.any():
+        last = table.shape[0] - 1
+        jt, ft = j[thick], fy[thick]
+        out[thick] = (1 - ft) * table[last, jt] + ft * table[last, jt + 1]
+    return out
 
 
 def _encode(linear: np.ndarray, exposure: float) -> np.ndarray:
