@@ -35,7 +35,7 @@ CAMERAS = {  # a camera per preset where the scene's or the fitted one does not 
 FRAMES = {  # the frame that shows a preset's topology event, where it is not the 20th
     "bubble_burst": 8,  # 1.5 ms after the rupture: the open top, the rim, droplets
     "half_bubble": 11,  # 0.75 ms after the rupture
-    "catenoid": 25,  # after the pinch-off: the halves on the rings, droplets
+    "catenoid": 23,  # the pinch-off (paper quality: 4539 film particles, 127 droplets)
     "wet_film_dripping": 21,  # dripping from the bottom
 }
 STILL = (1280, 720)

@@ -52,10 +52,12 @@ __all__ = [
     "AREA_SUPPORT_FACTOR",
     "DEFAULT_COCIRCULAR_TOLERANCE",
     "DEFAULT_MAX_NORMAL_ANGLE",
+    "drop_floaters",
     "film_mesh",
     "mesh_boundary_edges",
     "mesh_support_radius",
     "mesh_topology",
+    "run_mesh",
 ]
 
 DEFAULT_MAX_NORMAL_ANGLE = math.radians(60.0)
@@ -76,6 +78,38 @@ def mesh_support_radius(areas: np.ndarray) -> float:
     """The support radius of a frame's mesh in a run folder, m: ``AREA_SUPPORT_FACTOR``
     sqrt(median of the particle areas ``areas``, m^2)."""
     return AREA_SUPPORT_FACTOR * math.sqrt(float(np.median(areas)))
+
+
+FLOATER_TRIANGLES = 8
+"""A connected piece of a run folder's mesh with fewer triangles than this, and under 1 % of
+the mesh, is a floater (``drop_floaters``): a few particles of a burst's rim, meshed apart."""
+
+
+def drop_floaters(triangles: np.ndarray, count: int, max_triangles: int = FLOATER_TRIANGLES,
+                  max_fraction: float = 0.01) -> np.ndarray:
+    """``triangles`` (T, 3) on ``count`` vertices without their floaters: the connected pieces
+    (triangles joined by a shared vertex) of fewer than ``max_triangles`` triangles that are
+    also under ``max_fraction`` of all (so a mesh of a few small patches keeps them); the
+    order of the others is kept."""
+    t = len(triangles)
+    if t == 0:
+        return triangles
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    rows = np.repeat(np.arange(t), 3)
+    incidence = coo_matrix((np.ones(3 * t), (rows, triangles.ravel())), shape=(t, count)).tocsr()
+    _, labels = connected_components(incidence @ incidence.T, directed=False)
+    sizes = np.bincount(labels)
+    small = (sizes < max_triangles) & (sizes < max_fraction * t)
+    return triangles[~small[labels]]
+
+
+def run_mesh(positions: np.ndarray, normals: np.ndarray, areas: np.ndarray) -> np.ndarray:
+    """A run folder's film mesh of a frame (the files' surfaces, the Cycles renders):
+    ``film_mesh`` at ``mesh_support_radius(areas)`` without its floaters (``drop_floaters``)."""
+    triangles = film_mesh(positions, normals, mesh_support_radius(areas))
+    return drop_floaters(triangles, len(positions))
 
 
 def _fill_small_holes(triangles: np.ndarray, points: np.ndarray, normals: np.ndarray,

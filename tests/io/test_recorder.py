@@ -64,13 +64,13 @@ def test_a_registered_writer_writes_every_frame_of_a_run(tmp_path):
 
 def test_the_mesh_is_computed_once_per_frame_for_all_mesh_writers(tmp_path, monkeypatch):
     calls = []
-    real = recorder.film_mesh
+    real = recorder.run_mesh
 
     def counted(*args, **kwargs):
         calls.append(1)
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(recorder, "film_mesh", counted)
+    monkeypatch.setattr(recorder, "run_mesh", counted)
     runner.run(load_scene("oscillating_bubble", FAST), tmp_path / "mesh", 2)
     assert len(calls) == 3  # frames 0, 1, 2: .vtp, .ply and USD share each
     assert len(list((tmp_path / "mesh" / "frames").glob("surface_*.ply"))) == 3

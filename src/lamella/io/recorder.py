@@ -38,7 +38,7 @@ import numpy as np
 from lamella.io.ply import write_ply
 from lamella.io.runrecord import RunRecordError
 from lamella.io.vtk import write_droplets_vtp, write_mesh_vtp, write_pvd, write_vtp
-from lamella.mesh import film_mesh, mesh_support_radius
+from lamella.mesh import run_mesh
 from lamella.render.interference import display_color
 
 if TYPE_CHECKING:
@@ -88,13 +88,12 @@ class FrameView:
 
     @cached_property
     def triangles(self) -> np.ndarray | None:
-        """The film's (T, 3) int64 triangle mesh on the particles (``lamella.mesh.film_mesh``
-        with the support radius ``mesh_support_radius`` of the particle areas), computed at the
-        first use and shared; None when ``mesh`` is off."""
+        """The film's (T, 3) int64 triangle mesh on the particles (``lamella.mesh.run_mesh``:
+        ``film_mesh`` at the support radius of the particle areas, without floaters), computed
+        at the first use and shared; None when ``mesh`` is off."""
         if not self.mesh:
             return None
-        return film_mesh(self.positions, self.normals,
-                         mesh_support_radius(self.attributes["area"]))
+        return run_mesh(self.positions, self.normals, self.attributes["area"])
 
     @property
     def field_data(self) -> dict[str, Any]:

@@ -1,8 +1,8 @@
 """Realistic renders of a run's film through Blender Cycles (thin-film Principled BSDF).
 
-Lamella's own Python prepares the geometry: per frame the film mesh
-(``lamella.mesh.film_mesh``, support radius ``lamella.mesh.mesh_support_radius``: 3 sqrt(median
-particle area), m) with the per-vertex thickness in nm and the normals, and the frame's
+Lamella's own Python prepares the geometry: per frame the film mesh (``lamella.mesh.run_mesh``:
+``film_mesh`` at the support radius ``mesh_support_radius``, 3 sqrt(median particle area), m,
+without floaters) with the per-vertex thickness in nm and the normals, and the frame's
 droplets where the run has them (``frames/droplets_NNNNN.vtp``: centres and radii, m; rendered
 as water spheres), written as ``.npz`` files with a JSON job into a
 temporary folder; then ONE Blender process (``find_blender``) runs ``blender_scene.py`` on the
@@ -343,7 +343,8 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
             hidden from the camera) at exposure 1 (the film's physical reflectance).
         progress: called with (frames written, frames to write) as Blender writes each image.
 
-    The film mesh of each frame is ``film_mesh(positions, normals, 3 sqrt(median area))``;
+    The film mesh of each frame is ``lamella.mesh.run_mesh`` (``film_mesh`` at 3 sqrt(median
+    area), without floaters), as in the run folder's surface files;
     the thickness is the frames' ``thickness_nm`` (else ``thickness`` in m times 1e9). A
     frame's droplets (``frames/droplets_NNNNN.vtp``, where present) are drawn as spheres of
     their radii in a clear water material.
@@ -352,7 +353,7 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
         RenderError: no Blender (with how to install it), a missing run or frame, a frame
             without triangles, or a Blender failure (with the tail of its stderr).
     """
-    from lamella.mesh import film_mesh, mesh_support_radius
+    from lamella.mesh import run_mesh
 
     folder = Path(run_dir)
     entries = run_frames(folder)
@@ -382,9 +383,8 @@ def render_cycles(run_dir: str | os.PathLike[str], frames: Sequence[int] | None 
                 thickness = 1e9 * frame_array(entries[k][1], point_data, "thickness")
             else:
                 raise RenderError(f"{entries[k][1]}: the frame has no thickness attribute")
-            radius = mesh_support_radius(areas)
             try:
-                triangles = np.asarray(film_mesh(positions, normals, radius))
+                triangles = np.asarray(run_mesh(positions, normals, areas))
             except ValueError as exc:
                 raise RenderError(f"frame {k}: cannot mesh the film: {exc}") from None
             if view is None:
