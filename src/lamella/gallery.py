@@ -84,11 +84,16 @@ def make_gallery(out_dir: Path, frames: int = 20, size: tuple[int, int] = STILL,
                 shutil.copyfile(images[0], written[-1])
                 record[name]["cycles_wall_s"] = round(time.perf_counter() - start, 1)
             print(f"{name}: {record[name]}", flush=True)
-    gallery = out_dir / "gallery.json"
-    old = json.loads(gallery.read_text()) if gallery.exists() else {}
-    merged = {key: {**old.get(key, {}), **value} for key, value in record.items()}
-    gallery.write_text(json.dumps({**old, **merged}, indent=1) + "\n")
+            _note(out_dir / "gallery.json", name, record[name])
     return written
+
+
+def _note(path: Path, name: str, entry: dict) -> None:
+    """Merge ``entry`` into the record of ``name`` in ``path`` (after each preset, so that a
+    failure later keeps what was made)."""
+    old = json.loads(path.read_text()) if path.exists() else {}
+    old[name] = {**old.get(name, {}), **entry}
+    path.write_text(json.dumps(old, indent=1) + "\n")
 
 
 if __name__ == "__main__":
