@@ -190,6 +190,21 @@ def _size(text: str) -> tuple[int, int]:
     return width, height
 
 
+def _image_progress(args: argparse.Namespace, what: str):
+    """A ``progress(done, total)`` that prints images done, time spent and left to stderr
+    (nothing with --quiet)."""
+    start = time.perf_counter()
+
+    def progress(done: int, total: int) -> None:
+        if args.quiet:
+            return
+        elapsed = time.perf_counter() - start
+        print(f"lamella render: {done}/{total} {what}, {elapsed:.0f} s, about "
+              f"{elapsed / done * (total - done):.0f} s left", file=sys.stderr, flush=True)
+
+    return progress
+
+
 def _render(args: argparse.Namespace) -> int:
     if args.engine == "cycles":
         from lamella.render.blender import render_cycles
@@ -198,35 +213,17 @@ def _render(args: argparse.Namespace) -> int:
         if args.color_by or args.video:
             raise RenderError("--engine cycles: --color-by and --video are preview options")
         frames = select_frames(run_frames(Path(args.run_dir)), args.frames)
-        start = time.perf_counter()
-
-        def progress(done: int, total: int) -> None:
-            if args.quiet:
-                return
-            elapsed = time.perf_counter() - start
-            print(f"lamella render: {done}/{total} Cycles images, {elapsed:.0f} s, about "
-                  f"{elapsed / done * (total - done):.0f} s left", file=sys.stderr, flush=True)
-
         paths = render_cycles(args.run_dir, frames, size=_size(args.size), samples=args.samples,
                               out_dir=args.out, camera=args.camera, exposure=args.exposure,
-                              progress=progress)
+                              progress=_image_progress(args, "Cycles images"))
         print(f"lamella: {len(paths)} Cycles images and scene.blend in {paths[0].parent}")
         return EXIT_OK
     from lamella.render.frames import render_run
 
-    start = time.perf_counter()
-
-    def preview_progress(done: int, total: int) -> None:
-        if args.quiet:
-            return
-        elapsed = time.perf_counter() - start
-        print(f"lamella render: {done}/{total} images, {elapsed:.0f} s, about "
-              f"{elapsed / done * (total - done):.0f} s left", file=sys.stderr, flush=True)
-
     paths = render_run(args.run_dir, args.frames, camera=args.camera, size=_size(args.size),
                        color_by=args.color_by, video=args.video, out_dir=args.out,
                        exposure=args.exposure, supersample=args.supersample,
-                       progress=preview_progress)
+                       progress=_image_progress(args, "images"))
     print(f"lamella: {len(paths)} images in {paths[0].parent}"
           + (f"; video {args.video}" if args.video else ""))
     return EXIT_OK

@@ -4,10 +4,12 @@
 lives beside the runner): ``python -m lamella.gallery docs/images [--engines preview,cycles]
 [NAME ...]``, or ``make pictures``.
 
-Each example runs at the paper's particle count (``--quality paper``) where that run takes
-minutes on 2 cores (``PAPER``), else at its default preset (the paper runs of the others take
-0.8-20 h: their headers say how long); ``docs/images/gallery.json`` records which, the frame
-shown, the particle count and the wall time of each."""
+Each example runs at the paper's particle count and kind of initial conditions
+(``--quality paper``) where that run takes minutes on 2 cores, with a coarser spacing where the
+paper's count would take most of an hour (``COARSER``), else at its default preset (the
+Rayleigh-Taylor films: their paper runs take 8-20 h, their headers say);
+``docs/images/gallery.json`` records which, the overrides, the frame shown, the particle count
+and the wall times of each."""
 
 from __future__ import annotations
 
@@ -26,7 +28,12 @@ PRESETS = ("oscillating_bubble", "irregular_bubble", "marangoni", "rayleigh_tayl
            "rayleigh_taylor_square", "catenoid", "wet_film_dripping", "half_bubble",
            "bubble_burst")
 PAPER = ("oscillating_bubble", "irregular_bubble", "catenoid", "wet_film_dripping",
-         "bubble_burst")  # their paper-quality runs take 6 s to 4 min here
+         "bubble_burst", "marangoni", "half_bubble")  # paper quality (below: coarser)
+COARSER = {  # paper-quality scenes run coarser than the paper to fit in minutes: the largest
+    # that does (their full paper runs take 0.8-0.9 h here, their headers say)
+    "marangoni": {"geometry.spacing": 1e-4},  # 31k particles, not 127k
+    "half_bubble": {"geometry.spacing": 1.7e-4},  # 21k particles, not 86k
+}
 CAMERAS = {  # a camera per preset where the scene's or the fitted one does not show the film well
     "marangoni": "0.012,-0.018,0.02",
     "rayleigh_taylor_circular": "0.012,-0.03,0.004",
@@ -34,7 +41,7 @@ CAMERAS = {  # a camera per preset where the scene's or the fitted one does not 
 }
 FRAMES = {  # the frame that shows a preset's topology event, where it is not the 20th
     "bubble_burst": 8,  # 1.5 ms after the rupture: the open top, the rim, droplets
-    "half_bubble": 11,  # 0.75 ms after the rupture
+    "half_bubble": 20,  # paper quality: swirling, before its rupture at 40 ms
     "catenoid": 23,  # the pinch-off (paper quality: 4539 film particles, 127 droplets)
     "wet_film_dripping": 21,  # dripping from the bottom
 }
@@ -60,10 +67,11 @@ def make_gallery(out_dir: Path, frames: int = 20, size: tuple[int, int] = STILL,
             shown = FRAMES.get(name, frames)
             folder = Path(scratch) / name
             start = time.perf_counter()
-            result = run(load_scene(name, quality=quality), folder, shown)
+            result = run(load_scene(name, COARSER.get(name), quality), folder, shown)
             wall = time.perf_counter() - start
             camera = CAMERAS.get(name)
-            record[name] = {"quality": quality, "frame": shown,
+            record[name] = {"quality": quality, "overrides": COARSER.get(name, {}),
+                            "frame": shown,
                             "time_s": result["frames"][-1]["time"],
                             "particles": result["frames"][0]["particle_count"],
                             "run_wall_s": round(wall, 1)}

@@ -12,6 +12,60 @@ from numba import njit
 __all__ = ["raster_spheres", "raster_splats"]
 
 
+@njit(cache=True, inline="always")
+def _splat_box(positions, radii, i, eye, right, up, forward, focal, width, height):
+    """The screen box of splat ``i``: (umin, umax, vmin, vmax), empty (umin > umax) when it is
+    behind the camera or off the image."""
+    dx = positions[i, 0] - eye[0]
+    dy = positions[i, 1] - eye[1]
+    dz = positions[i, 2] - eye[2]
+    z = dx * forward[0] + dy * forward[1] + dz * forward[2]
+    if z <= radii[i]:
+        return 1, 0, 1, 0
+    x = dx * right[0] + dy * right[1] + dz * right[2]
+    y = dx * up[0] + dy * up[1] + dz * up[2]
+    u0 = 0.5 * width + focal * x / z
+    v0 = 0.5 * height - focal * y / z
+    reach = 1.2 * focal * radii[i] / (z - radii[i]) + 1.0
+    return (max(0, int(u0 - reach)), min(width - 1, int(u0 + reach)),
+            max(0, int(v0 - reach)), min(height - 1, int(v0 + reach)))
+
+
+@njit(cache=True, inline="always")
+def _splat_hit(normals, r2, i, u, v, dx, dy, dz, nd, right, up, forward, focal, width, height):
+    """(t, q) of pixel (u, v)'s ray against splat ``i``'s disk, given its offset (dx, dy, dz)
+    from the eye (m), nd = n . (p - eye) and its squared radius r2: t the depth along the
+    camera's forward axis (m), q the squared distance of the hit from the centre over r2; t = -1
+    for no hit (parallel, behind, or outside the disk)."""
+    px = (u + 0.5 - 0.5 * width) / focal
+    py = -(v + 0.5 - 0.5 * height) / focal
+    rx = forward[0] + px * right[0] + py * up[0]
+    ry = forward[1] + px * right[1] + py * up[1]
+    rz = forward[2] + px * right[2] + py * up[2]
+    nr = normals[i, 0] * rx + normals[i, 1] * ry + normals[i, 2] * rz
+    if abs(nr) < 1e-12:
+        return -1.0, 0.0
+    t = nd / nr
+    if t <= 0.0:
+        return -1.0, 0.0
+    hx = t * rx - dx
+    hy = t * ry - dy
+    hz = t * rz - dz
+    q = (hx * hx + hy * hy + hz * hz) / r2
+    if q > 1.0:
+        return -1.0, 0.0
+    return t, q
+
+
+@njit(cache=True, inline="always")
+def _splat_offset(positions, normals, i, eye):
+    """(dx, dy, dz, nd): splat ``i``'s centre minus the eye (m) and n . (p - eye)."""
+    dx = positions[i, 0] - eye[0]
+    dy = positions[i, 1] - eye[1]
+    dz = positions[i, 2] - eye[2]
+    return dx, dy, dz, normals[i, 0] * dx + normals[i, 1] * dy + normals[i, 2] * dz
+
+
 @njit(cache=True)
 def raster_splats(positions, normals, radii, colors, eye, right, up, forward, focal, width, height,
                   image, depth, hits):
@@ -19,45 +73,16 @@ def raster_splats(positions, normals, radii, colors, eye, right, up, forward, fo
     m, ``colors`` (N, 3)) into ``image`` (height, width, 3) through the z-buffer ``depth``
     (height, width), m along the ray, in place; ``hits[0]`` counts the pixels written. Camera:
     ``eye`` (3,) m, unit ``right``, ``up``, ``forward``; ``focal`` in pixels."""
-    cx = 0.5 * width
-    cy = 0.5 * height
     for i in range(positions.shape[0]):
-        dx = positions[i, 0] - eye[0]
-        dy = positions[i, 1] - eye[1]
-        dz = positions[i, 2] - eye[2]
-        z = dx * forward[0] + dy * forward[1] + dz * forward[2]
-        if z <= radii[i]:
-            continue
-        x = dx * right[0] + dy * right[1] + dz * right[2]
-        y = dx * up[0] + dy * up[1] + dz * up[2]
-        u0 = cx + focal * x / z
-        v0 = cy - focal * y / z
-        reach = 1.2 * focal * radii[i] / (z - radii[i]) + 1.0
-        umin = max(0, int(u0 - reach))
-        umax = min(width - 1, int(u0 + reach))
-        vmin = max(0, int(v0 - reach))
-        vmax = min(height - 1, int(v0 + reach))
-        if umin > umax or vmin > vmax:
-            continue
-        nd = normals[i, 0] * dx + normals[i, 1] * dy + normals[i, 2] * dz  # n . (p - eye)
+        umin, umax, vmin, vmax = _splat_box(positions, radii, i, eye, right, up, forward, focal,
+                                            width, height)
+        dx, dy, dz, nd = _splat_offset(positions, normals, i, eye)
         r2 = radii[i] * radii[i]
         for v in range(vmin, vmax + 1):
             for u in range(umin, umax + 1):
-                px = (u + 0.5 - cx) / focal
-                py = -(v + 0.5 - cy) / focal
-                rx = forward[0] + px * right[0] + py * up[0]
-                ry = forward[1] + px * right[1] + py * up[1]
-                rz = forward[2] + px * right[2] + py * up[2]
-                nr = normals[i, 0] * rx + normals[i, 1] * ry + normals[i, 2] * rz
-                if abs(nr) < 1e-12:
-                    continue
-                t = nd / nr
+                t, _ = _splat_hit(normals, r2, i, u, v, dx, dy, dz, nd, right, up, forward,
+                                  focal, width, height)
                 if t <= 0.0 or t >= depth[v, u]:
-                    continue
-                hx = t * rx - dx
-                hy = t * ry - dy
-                hz = t * rz - dz
-                if hx * hx + hy * hy + hz * hz > r2:
                     continue
                 depth[v, u] = t
                 image[v, u, 0] = colors[i, 0]
@@ -123,49 +148,19 @@ def raster_layer(positions, normals, radii, values, eye, right, up, forward, foc
     becomes the nearest such hit; ``mode`` 1: the hits within 2 r_i behind ``depth`` add
     w = (1 - q)^2 + 1e-3 (q = (distance from the splat's centre / r_i)^2) times [1, n, values]
     to ``accum`` (height, width, 4 + m), n the splat's normal turned towards the camera."""
-    cx = 0.5 * width
-    cy = 0.5 * height
     m = values.shape[1]
     for i in range(positions.shape[0]):
-        dx = positions[i, 0] - eye[0]
-        dy = positions[i, 1] - eye[1]
-        dz = positions[i, 2] - eye[2]
-        z = dx * forward[0] + dy * forward[1] + dz * forward[2]
-        if z <= radii[i]:
-            continue
-        x = dx * right[0] + dy * right[1] + dz * right[2]
-        y = dx * up[0] + dy * up[1] + dz * up[2]
-        u0 = cx + focal * x / z
-        v0 = cy - focal * y / z
-        reach = 1.2 * focal * radii[i] / (z - radii[i]) + 1.0
-        umin = max(0, int(u0 - reach))
-        umax = min(width - 1, int(u0 + reach))
-        vmin = max(0, int(v0 - reach))
-        vmax = min(height - 1, int(v0 + reach))
-        if umin > umax or vmin > vmax:
-            continue
-        nd = normals[i, 0] * dx + normals[i, 1] * dy + normals[i, 2] * dz  # n . (p - eye)
+        umin, umax, vmin, vmax = _splat_box(positions, radii, i, eye, right, up, forward, focal,
+                                            width, height)
+        dx, dy, dz, nd = _splat_offset(positions, normals, i, eye)
         facing = -1.0 if nd > 0.0 else 1.0  # turns n towards the camera
-        r2 = radii[i] * radii[i]
         slack = 2.0 * radii[i]
+        r2 = radii[i] * radii[i]
         for v in range(vmin, vmax + 1):
             for u in range(umin, umax + 1):
-                px = (u + 0.5 - cx) / focal
-                py = -(v + 0.5 - cy) / focal
-                rx = forward[0] + px * right[0] + py * up[0]
-                ry = forward[1] + px * right[1] + py * up[1]
-                rz = forward[2] + px * right[2] + py * up[2]
-                nr = normals[i, 0] * rx + normals[i, 1] * ry + normals[i, 2] * rz
-                if abs(nr) < 1e-12:
-                    continue
-                t = nd / nr
+                t, q = _splat_hit(normals, r2, i, u, v, dx, dy, dz, nd, right, up, forward,
+                                  focal, width, height)
                 if t <= 0.0 or t <= front[v, u] + slack:
-                    continue
-                hx = t * rx - dx
-                hy = t * ry - dy
-                hz = t * rz - dz
-                q = (hx * hx + hy * hy + hz * hz) / r2
-                if q > 1.0:
                     continue
                 if mode == 0:
                     if t < depth[v, u]:
