@@ -257,6 +257,16 @@ def _demo(args: argparse.Namespace) -> int:
     return run(out_dir=Path(args.out))
 
 
+QUALITIES = ("default", "paper")  # lamella.scene.load.QUALITIES, without importing the schema
+
+
+def _add_quality(command: argparse.ArgumentParser) -> None:
+    command.add_argument("--quality", choices=QUALITIES, default="default",
+                         help="a preset's variant: 'paper' at the paper's particle count and "
+                         "kind of initial conditions (hours; lamella scenes --quality paper "
+                         "lists them)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with its subcommands."""
     from lamella import __version__
@@ -278,27 +288,21 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--threads", type=int, help="Numba threads")
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--diagnostics", action="store_true", help="a diagnostics line per frame")
-    run.add_argument("--quality", choices=("default", "paper"), default="default",
-                     help="a preset's variant: 'paper' at the paper's particle count and kind of "
-                     "initial conditions (hours; lamella scenes --quality paper lists them)")
+    _add_quality(run)
     run.set_defaults(handler=_run)
 
     scenes = commands.add_parser("scenes", help="list the presets, or copy one to a file")
     scenes.add_argument("--json", action="store_true", help="the list as JSON")
     scenes.add_argument("--export", nargs=2, metavar=("NAME", "FILE"),
                         help="copy preset NAME to a new scene file FILE to edit")
-    scenes.add_argument("--quality", choices=("default", "paper"), default="default",
-                     help="a preset's variant: 'paper' at the paper's particle count and kind of "
-                     "initial conditions (hours; lamella scenes --quality paper lists them)")
+    _add_quality(scenes)
     scenes.set_defaults(handler=_scenes)
     commands.add_parser("schema", help="print the scene JSON Schema").set_defaults(
         handler=_schema)
     validate = commands.add_parser("validate", help="check a scene file")
     validate.add_argument("file")
     validate.add_argument("--set", action="append", metavar="KEY.PATH=VALUE")
-    validate.add_argument("--quality", choices=("default", "paper"), default="default",
-                     help="a preset's variant: 'paper' at the paper's particle count and kind of "
-                     "initial conditions (hours; lamella scenes --quality paper lists them)")
+    _add_quality(validate)
     validate.add_argument("--quiet", action="store_true", help="print nothing but errors")
     validate.set_defaults(handler=_validate, silenced=True)
     info = commands.add_parser("info", help="what a run folder holds")

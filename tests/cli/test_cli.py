@@ -118,3 +118,10 @@ def test_quiet_prints_nothing_but_errors(capsys, tmp_path):
     assert err == "" and "images in" in out
     assert main(["render", str(run_dir), "--size", "32x32"]) == 0
     assert "lamella render: 2/2 images" in capsys.readouterr().err
+
+
+def test_the_command_lines_qualities_are_the_loaders():
+    from lamella.cli import QUALITIES
+    from lamella.scene.load import QUALITIES as LOADER
+
+    assert QUALITIES == LOADER

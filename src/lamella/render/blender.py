@@ -187,12 +187,9 @@ def _run_job(work: Path, frames: list[dict], size: tuple[int, int], samples: int
     if environment not in ENVIRONMENTS:
         raise RenderError(f"environment {environment!r}: allowed: "
                           f"{', '.join(repr(e) for e in ENVIRONMENTS)}")
-    world = {"kind": environment, "backdrop": float(backdrop)}
-    if environment == "lights":
-        world["frames"] = [frames[0]["studio"]]
     job = {"size": [width, height], "samples": int(samples), "denoise": bool(denoise),
            "exposure": float(exposure), "thin_film_ior": 1.33, "threads": 0,
-           "environment": world,
+           "environment": {"kind": environment, "backdrop": float(backdrop)},
            "frames": frames, "blend": None if blend is None else str(blend)}
     job_file = work / "job.json"
     job_file.write_text(json.dumps(job, indent=1), encoding="utf-8")

@@ -71,7 +71,7 @@ Environment ``"lights"`` (the default of ``lamella render --engine cycles``): th
 studio (``lamella.render.preview.studio``: a dark room, a glow behind the subject, round lights
 overhead and behind the camera, a key and a rim light), as world radiance computed from the ray
 direction with the same formulas, the lights hidden from camera rays (Light Path "Is Camera
-Ray"). The job then carries ``environment.frames[0]`` and each frame's ``studio``: ``room``,
+Ray"). Each frame of the job carries its ``studio`` (the first one builds the nodes): ``room``,
 ``glow`` [direction, radiance, width rad], ``lights`` [[direction, radius rad, radiance], ...],
 directions as world unit vectors.
 """
@@ -174,9 +174,10 @@ def make_material(thin_film_ior: float):
     return material
 
 
-def make_world(environment: dict):
-    """The world; returns the node whose vector input is the studio light's direction c (or
-    None for a uniform world)."""
+def make_world(environment: dict, first_studio: dict | None = None):
+    """The world; returns the node whose vector input is the studio light's direction c, the
+    ``Lights`` of the "lights" world (built from ``first_studio``, a frame's ``studio``), or
+    None for a uniform world."""
     world = bpy.data.worlds.new("lamella light")
     bpy.context.scene.world = world
     tree = node_tree(world)
@@ -194,8 +195,7 @@ def make_world(environment: dict):
     if kind == "lights":
         coords = nodes.new("ShaderNodeTexCoord")  # "Object" of the background: the ray direction
         coords.location = (-2400, 0)
-        return Lights(nodes, links, coords, background.inputs["Strength"],
-                      environment["frames"][0])
+        return Lights(nodes, links, coords, background.inputs["Strength"], first_studio)
     if kind != "studio":
         raise ValueError(f"environment kind {kind!r}: allowed: 'studio', 'lights', 'uniform'")
     coords = nodes.new("ShaderNodeTexCoord")  # "Object" of the background: the ray direction
@@ -437,7 +437,7 @@ def main(argv: list[str]) -> None:
     job = json.loads(job_path(argv).read_text(encoding="utf-8"))
     scene = setup_scene(job)
     material = make_material(float(job.get("thin_film_ior", 1.33)))
-    light = make_world(job.get("environment", {}))
+    light = make_world(job.get("environment", {}), job["frames"][0].get("studio"))
     camera = make_camera(scene)
     water = make_droplet_material()
     animate = bool(job.get("blend"))

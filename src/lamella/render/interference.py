@@ -34,7 +34,11 @@ __all__ = [
     "film_reflectance",
     "film_reflectance_rgb",
     "film_xyz",
+    "linear_to_srgb",
     "lookup_color",
+    "srgb_to_linear",
+    "thickness_rows",
+    "thickness_table",
     "write_paraview_colormap",
 ]
 
@@ -163,12 +167,21 @@ def film_reflectance_rgb(thickness_m: ArrayLike, angle_rad: ArrayLike = 0.0,
     return np.clip(film_xyz(thickness_m, angle_rad, n_film) @ _XYZ_TO_SRGB.T, 0.0, 1.0)
 
 
+def linear_to_srgb(linear: NDArray) -> NDArray[np.float64]:
+    """The sRGB transfer function (IEC 61966-2-1) of linear values in [0, 1]."""
+    return np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * linear ** (1 / 2.4) - 0.055)
+
+
+def srgb_to_linear(srgb: NDArray) -> NDArray[np.float64]:
+    """The inverse of ``linear_to_srgb``."""
+    return np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+
+
 def _xyz_to_srgb(xyz: NDArray, exposure: float) -> NDArray[np.float64]:
     rgb = (exposure * xyz) @ _XYZ_TO_SRGB.T
     rgb = np.maximum(rgb, 0.0)
     peak = rgb.max(axis=-1, keepdims=True)
-    rgb = rgb / np.maximum(peak, 1.0)
-    return np.where(rgb <= 0.0031308, 12.92 * rgb, 1.055 * rgb ** (1 / 2.4) - 0.055)
+    return linear_to_srgb(rgb / np.maximum(peak, 1.0))
 
 
 def film_color(thickness_m: ArrayLike, angle_rad: ArrayLike = 0.0, n_film: ArrayLike = 1.33,
@@ -185,35 +198,48 @@ def film_color(thickness_m: ArrayLike, angle_rad: ArrayLike = 0.0, n_film: Array
     return _xyz_to_srgb(film_xyz(thickness_m, angle_rad, n_film), exposure)
 
 
-_DISPLAY: list[NDArray[np.float64]] = []
-_DISPLAY_STEP = 2e-9  # m
-DISPLAY_COHERENT_LIMIT = 4e-6
-"""Above this thickness (m) ``display_color`` gives the film's incoherent colour (white): the
-mean of ``film_color`` over the 0.6 um above it, about ten fringes across the spectrum."""
+TABLE_STEP = 2e-9
+"""Thickness step of ``thickness_table``, m."""
+COHERENT_LIMIT = 4e-6
+"""Films thicker than this (m) take their incoherent colour (white) in ``thickness_table``: at
+4 um about ten interference fringes cross the visible spectrum, which the eye averages; the
+colour is the mean over the 0.6 um above the limit."""
+
+
+def thickness_table(colour) -> NDArray[np.float64]:
+    """The rows ``colour(h)`` (an array (S, ...) for S thicknesses h, m) at 0 to
+    ``COHERENT_LIMIT`` in ``TABLE_STEP`` steps, and one last row for thicker films: the mean of
+    ``colour`` over the 0.6 um above the limit (301 samples)."""
+    grid = np.arange(0.0, COHERENT_LIMIT + 0.5 * TABLE_STEP, TABLE_STEP)
+    thick = np.linspace(COHERENT_LIMIT, COHERENT_LIMIT + 6e-7, 301)
+    return np.concatenate([colour(grid), colour(thick).mean(axis=0)[None]])
+
+
+def thickness_rows(table: NDArray, thickness: NDArray
+                   ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.bool_]]:
+    """(i, f, beyond) for a linear lookup of ``thickness`` (m) in a ``thickness_table``: rows i
+    and i + 1 with weight f (...,) on row i + 1, and where the film is thicker than
+    ``COHERENT_LIMIT`` (those take the table's last row)."""
+    x = np.clip(thickness / TABLE_STEP, 0.0, table.shape[0] - 2 - 1e-6)
+    i = x.astype(int)
+    return i, x - i, thickness > COHERENT_LIMIT
+
+
+@cache
+def _display_table() -> NDArray[np.float64]:
+    return thickness_table(lambda h: srgb_to_linear(film_color(h, 0.0)))
 
 
 def display_color(thickness_m: ArrayLike) -> NDArray[np.float64]:
     """A display colour (..., 3) in LINEAR sRGB of films of ``thickness_m`` (m): ``film_color``
     face on at its default exposure, decoded from the sRGB transfer function (what USD's
-    ``displayColor`` and DCC viewports expect), linear in a table at 2 nm steps up to
-    ``DISPLAY_COHERENT_LIMIT`` and the incoherent (white) colour beyond."""
+    ``displayColor`` and DCC viewports expect), linear in a ``thickness_table`` (2 nm steps to
+    ``COHERENT_LIMIT``, the incoherent white beyond)."""
     h = _checked(thickness_m, "thickness_m", 0.0, unit=" m")
-    if not _DISPLAY:
-        grid = np.arange(0.0, DISPLAY_COHERENT_LIMIT + 0.5 * _DISPLAY_STEP, _DISPLAY_STEP)
-
-        def linear(srgb):
-            return np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
-
-        thick = np.linspace(DISPLAY_COHERENT_LIMIT, DISPLAY_COHERENT_LIMIT + 6e-7, 301)
-        _DISPLAY.append(np.concatenate([linear(film_color(grid, 0.0)),
-                                        linear(film_color(thick, 0.0)).mean(axis=0)[None]]))
-    table = _DISPLAY[0]
-    coherent = len(table) - 2
-    x = np.clip(h / _DISPLAY_STEP, 0.0, coherent - 1e-6)
-    i = x.astype(int)
-    f = (x - i)[..., None]
-    out = (1.0 - f) * table[i] + f * table[i + 1]
-    return np.where((h > DISPLAY_COHERENT_LIMIT)[..., None], table[-1], out)
+    table = _display_table()
+    i, f, beyond = thickness_rows(table, h)
+    out = (1.0 - f[..., None]) * table[i] + f[..., None] * table[i + 1]
+    return np.where(beyond[..., None], table[-1], out)
 
 
 def color_table(max_thickness_m: float = 1.5e-6, samples: int = 1501, angle_rad: float = 0.0,

@@ -19,12 +19,20 @@ image sizes in pixels, colours sRGB in [0, 1]. The Numba ray-casting kernels liv
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from lamella.backends.numba.preview import raster_layer, raster_spheres, raster_splats
+from lamella.render.interference import (
+    film_reflectance_rgb,
+    linear_to_srgb,
+    srgb_to_linear,
+    thickness_rows,
+    thickness_table,
+)
 
 __all__ = ["DEFAULT_FILM_EXPOSURE", "DROPLET_COLOR", "Camera", "colorize", "render_film",
            "render_splats", "studio", "studio_radiance"]
@@ -161,12 +169,7 @@ _OVERHEAD = (1.25, 0.3)  # an overhead soft light about the camera's up directio
 _BACK_GLOW = ((0.35, 0.25, 1.0), 0.03, 0.5)  # a glow on the wall behind the film: (direction,
 # radiance, angular width in rad)
 _LAYERS = 2  # film layers composited per pixel (a bubble's front and back)
-_LUT_STEP = 2e-9  # thickness step of the reflectance table, m
-_LUT_ANGLES = 32  # view-angle samples, 0 to 89.5 degrees
-_RGB_LUTS: dict[float, np.ndarray] = {}
-COHERENT_LIMIT = 4e-6
-"""Films thicker than this (m) are shown with their incoherent reflectance: at 4 um about ten
-interference fringes cross the visible spectrum, which the eye averages to white."""
+_LUT_ANGLES = np.linspace(0.0, math.radians(89.5), 32)  # view angles of the reflectance table
 
 
 def _disk_light(directions, centre, radius, radiance):
@@ -220,52 +223,35 @@ def studio_radiance(directions: np.ndarray, camera: Camera, lights: bool = True)
     return np.repeat(value[:, None], 3, axis=1)
 
 
-def _reflectance_table() -> tuple[np.ndarray, np.ndarray]:
-    """(table (S + 1, A, 3), angles (A,) rad): ``film_reflectance_rgb`` at 0 to
-    ``COHERENT_LIMIT`` in 2 nm steps, and a last row for thicker films: the mean over a
-    thickness range of 0.6 um above the limit (about ten fringes across the visible spectrum),
-    the incoherent reflectance of a thick film (white, its Fresnel sum)."""
-    from lamella.render.interference import film_reflectance_rgb
-
-    if not _RGB_LUTS:
-        thickness = np.arange(0.0, COHERENT_LIMIT + 0.5 * _LUT_STEP, _LUT_STEP)
-        thick = np.linspace(COHERENT_LIMIT, COHERENT_LIMIT + 6e-7, 301)
-        angles = np.linspace(0.0, math.radians(89.5), _LUT_ANGLES)
-        rows = [np.concatenate([film_reflectance_rgb(thickness, a),
-                                film_reflectance_rgb(thick, a).mean(axis=0)[None]])
-                for a in angles]
-        _RGB_LUTS[0.0] = np.stack(rows, axis=1)
-    return _RGB_LUTS[0.0], np.linspace(0.0, math.radians(89.5), _LUT_ANGLES)
+@functools.cache
+def _reflectance_table() -> np.ndarray:
+    """(S + 1, A, 3): ``film_reflectance_rgb`` at the ``_LUT_ANGLES`` in a
+    ``interference.thickness_table`` (2 nm steps to its coherent limit, then the incoherent
+    reflectance of a thick film: white, its Fresnel sum)."""
+    return thickness_table(lambda h: np.stack([film_reflectance_rgb(h, a) for a in _LUT_ANGLES],
+                                              axis=1))
 
 
 def _reflectance(thickness: np.ndarray, angles: np.ndarray) -> np.ndarray:
     """Linear sRGB reflectance (P, 3), bilinear in ``_reflectance_table`` (films thicker than
-    ``COHERENT_LIMIT`` take its incoherent row)."""
-    table, grid = _reflectance_table()
-    coherent = table.shape[0] - 2  # the last coherent row
-    x = np.clip(thickness / _LUT_STEP, 0, coherent - 1e-6)
-    y = np.clip(angles / grid[-1] * (len(grid) - 1), 0, len(grid) - 1.000001)
-    i, j = x.astype(int), y.astype(int)
-    fx, fy = (x - i)[:, None], (y - j)[:, None]
+    the coherent limit take its incoherent row)."""
+    table = _reflectance_table()
+    i, fx, thick = thickness_rows(table, thickness)
+    y = np.clip(angles / _LUT_ANGLES[-1] * (len(_LUT_ANGLES) - 1), 0, len(_LUT_ANGLES) - 1.000001)
+    j = y.astype(int)
+    fx, fy = fx[:, None], (y - j)[:, None]
     out = ((1 - fx) * (1 - fy) * table[i, j] + fx * (1 - fy) * table[i + 1, j]
            + (1 - fx) * fy * table[i, j + 1] + fx * fy * table[i + 1, j + 1])
-    thick = thickness > COHERENT_LIMIT
     if thick.any():
-        last = table.shape[0] - 1
         jt, ft = j[thick], fy[thick]
-        out[thick] = (1 - ft) * table[last, jt] + ft * table[last, jt + 1]
+        out[thick] = (1 - ft) * table[-1, jt] + ft * table[-1, jt + 1]
     return out
 
 
 def _encode(linear: np.ndarray, exposure: float) -> np.ndarray:
     """Tone map 1 - exp(-exposure x) (linear for dim light, no clipping of highlights' hue to
     white until it saturates) and the sRGB transfer function; in [0, 1]."""
-    mapped = -np.expm1(-exposure * np.maximum(linear, 0.0))
-    return np.where(mapped <= 0.0031308, 12.92 * mapped, 1.055 * mapped ** (1 / 2.4) - 0.055)
-
-
-def _decode(srgb: np.ndarray) -> np.ndarray:
-    return np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+    return linear_to_srgb(-np.expm1(-exposure * np.maximum(linear, 0.0)))
 
 
 def render_film(positions: np.ndarray, normals: np.ndarray, areas: np.ndarray,
@@ -336,7 +322,7 @@ def render_film(positions: np.ndarray, normals: np.ndarray, areas: np.ndarray,
         hits += int(drop_hits[0]) // (supersample * supersample)
         drop_depth = drop_z.reshape(-1)
         seen = np.isfinite(drop_depth)
-        behind[seen] = _decode(drop_image.reshape(-1, 3)[seen])
+        behind[seen] = srgb_to_linear(drop_image.reshape(-1, 3)[seen])
     colour = behind
     for depth, accum in reversed(layers):
         on = (accum[:, 0] > 0.0) & (depth < drop_depth)

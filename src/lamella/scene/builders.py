@@ -27,7 +27,7 @@ from lamella.boundary import (
     SphereObstacle,
     Translation,
 )
-from lamella.model import Boundaries, Model, Wire
+from lamella.model import Boundaries, Model, Wire, wire_mask
 from lamella.parameters import parameters_of
 from lamella.params import FilmParameters
 from lamella.physics.air import bubble_added_mass
@@ -151,7 +151,7 @@ def build_state(scene: Scene) -> FilmState:
         placed.volumes *= factor
         placed.thickness *= factor
     placed.velocities = initial_velocities(scene, placed.positions, placed.normals,
-                                           _moving(placed), areas)
+                                           ~wire_mask(placed), areas)
     spot = film.surfactant_spot
     if spot is not None:
         d = np.linalg.norm(placed.positions - np.asarray(spot.center), axis=1) / spot.radius
@@ -161,11 +161,6 @@ def build_state(scene: Scene) -> FilmState:
         areas = PointSurface(placed, scene.solver.support_factor * placed.nominal_spacing).areas
         placed.surfactant_amount = concentration * areas
     return placed
-
-
-def _moving(state: FilmState) -> np.ndarray:
-    """The free film particles (not on a wire nor fixed), (N,) bool."""
-    return ~(state.has_flag(ParticleFlag.RIM) | state.has_flag(ParticleFlag.FIXED))
 
 
 def initial_velocities(scene: Scene, positions: np.ndarray, normals: np.ndarray,
@@ -239,7 +234,7 @@ def _motion(spec):
 
 
 def _boundaries(scene: Scene, state: FilmState) -> Boundaries:
-    wire = np.flatnonzero(state.has_flag(ParticleFlag.RIM) | state.has_flag(ParticleFlag.FIXED))
+    wire = np.flatnonzero(wire_mask(state))
     axis = _rotation(scene.geometry.rotation)[:, 2]  # the sampled frame's z in the world
     centre = np.asarray(scene.geometry.center)
     height = (state.positions[wire] - centre) @ axis
@@ -578,13 +573,13 @@ def _particle_problems(scene: Scene, state: FilmState) -> list[str]:
                         "initial count)")
     noise, critical = scene.film.thickness_noise, scene.topology.critical_thickness
     if noise is not None and scene.topology.enabled:
-        thin = int(np.count_nonzero(state.thickness[_moving(state)] < critical))
+        thin = int(np.count_nonzero(state.thickness[~wire_mask(state)] < critical))
         if thin:
             problems.append(f"film.thickness_noise.amplitude: {noise.amplitude!r} makes {thin} "
                             f"particles thinner than topology.critical_thickness = {critical!r} m "
                             f"(thinnest {float(state.thickness.min()):.3g} m): they would "
                             "rupture at once; allowed: a smaller amplitude or critical thickness")
-    film_positions = state.positions[_moving(state)]
+    film_positions = state.positions[~wire_mask(state)]
     for k, spec in enumerate(scene.events.ruptures):
         try:
             Rupture(spec.time, spec.center, spec.radius)
@@ -689,5 +684,5 @@ def build_simulation(scene: Scene) -> Simulation:
         # the relaxation ends at rest: the initial motion starts from the settled film
         film, ws = sim.state, sim.workspace
         film.velocities[:] = initial_velocities(scene, film.positions, ws.normals,
-                                                _moving(film), ws.areas)
+                                                ~wire_mask(film), ws.areas)
     return sim
