@@ -8,7 +8,9 @@ displaced along one eigenmode of the coupled normal-tangential l = 2 oscillation
 it) and left to ring. The P2 amplitude is fitted by a e^(-lambda t) cos(omega t + phi) + c; the
 case without viscosity and regulariser gives the scheme's own damping, each other case adds one
 mechanism; ``energy_rate`` is the same rate from the l = 2 energy of all five m
-(``lamella.analytic.l2_energy``). The viscous rate expected is that of the model's continuum
+(``lamella.analytic.l2_energy``); ``total_energy_change`` is the change of the whole film's
+energy (``Simulation.diagnostics``) from the run's first tenth to its last, over the mode's
+energy. The viscous rate expected is that of the model's continuum
 stress (``lamella.analytic.viscous_shape_mode_rate``). Each case runs in its own process with
 one thread; JSON to stdout and ``--out``.
 
@@ -64,11 +66,13 @@ def run_case(case: str, ratio: float, periods: float, mode: int, amplitude: floa
                                                                 amplitude)
     sim = Simulation(state, params, terms=default_terms(hyper), enclosed="all")
     omega = float(omegas[mode])
-    times, signal, energy = [], [], []
+    times, signal, energy, total = [], [], [], []
     while sim.time < periods * 2 * math.pi / omega:
         times.append(sim.time)
         signal.append(shape_amplitude(sim.state.positions)[1])
         energy.append(l2_energy(sim.state.positions, sim.state.velocities, omega))
+        if sim.steps % 10 == 0:
+            total.append(sim.diagnostics()["energy"])
         sim.step()
     t, y = np.array(times), np.array(signal)
     # the l = 2 energy (all five m) decays as exp(-2 lambda t)
@@ -84,6 +88,11 @@ def run_case(case: str, ratio: float, periods: float, mode: int, amplitude: floa
             "mode": mode, "amplitude_m": amplitude,
             "omega_expected": omega, "omega_fit": float(om), "rate_fit": float(rate),
             "energy_rate": energy_rate, "energy_kept": float(energy[-1] / energy[0]),
+            # the whole film's energy (kinetic + surface + gas, sampled every 10 steps), its
+            # change from the first tenth of the run to the last, over the mode's energy
+            "total_energy_change": float(
+                (np.mean(total[-len(total) // 10:]) - np.mean(total[:len(total) // 10]))
+                / energy[0]),
             "rate_sigma": float(math.sqrt(cov[1, 1])), "steps": sim.steps,
             "duration_s": float(t[-1]), "dt_bound": sim.dt_bound,
             "overrides": overrides or {},

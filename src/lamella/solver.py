@@ -1,8 +1,9 @@
 """``Simulation``: the one place that orders the stages of a film step.
 
 A simulation is a frozen ``Model`` (parameters, force terms, wires, events), a ``SimState``
-(exactly what a checkpoint holds) and the ``Workspace`` derived from it. One step (symplectic
-Euler: forces from the state at t, then v(t + dt), then x(t + dt)), in ``Simulation._step``:
+(exactly what a checkpoint holds) and the ``Workspace`` derived from it. One step (leapfrog:
+forces from the positions at t, the velocities from t - dt_last / 2 to t + dt / 2, then the
+positions to t + dt), in ``Simulation._step``:
 
 1. forces: the model's terms (``lamella.terms``) summed in registry order: Marangoni (with the
    free-edge closure), viscosity, optional Trouton viscosity and thickness capillarity, gravity
@@ -10,8 +11,9 @@ Euler: forces from the state at t, then v(t + dt), then x(t + dt)), in ``Simulat
    film's mass plus the air's (``stages.forces``);
 2. gas: the implicit excess pressure q of each bubble, a += q / (rho h + m_air) n
    (``stages.gas``);
-3. integrate: kick v += dt a, the regulariser (filter terms), wires' prescribed motion, obstacle
-   contact, drift x += dt v (or the XSPH-smoothed velocity) (``stages.integrate``);
+3. integrate: kick v += (dt_last + dt) / 2 a, the regulariser (filter terms), wires'
+   prescribed motion, obstacle contact, drift x += dt v (or the XSPH-smoothed velocity)
+   (``stages.integrate``);
 4. transport: surfactant diffusion, the advected thickness (``stages.transport``);
 5. geometry: the workspace of the new film (``stages.geometry``), and the advected thickness
    scaled to the particles' liquid volume with the new areas;
@@ -309,10 +311,15 @@ class Simulation:
             return self._droplet_step(dt, bound)
         step, new_time = state.clock.steps + 1, state.clock.time + dt
         run = self._timed
+        # leapfrog: the velocities live half a step behind the positions, so the kick that
+        # carries them from t - dt_last / 2 to t + dt / 2 spans the mean of the two steps (the
+        # initial velocities count as half a step before t = 0: the first kick is dt)
+        last = state.clock.dt
+        kick_dt = 0.5 * (last + dt) if last > 0.0 else dt
         tangential, normal, inertia = run(forces, model, state, ws)
-        normal, gases = run(gas_pressure, state, ws, normal, inertia, dt)
+        normal, gases = run(gas_pressure, state, ws, normal, inertia, kick_dt, dt)
         positions, velocities, acceleration, contacts = run(
-            integrate, model, state, ws, tangential, normal, dt, step)
+            integrate, model, state, ws, tangential, normal, kick_dt, dt, step)
         film = run(transport, model, state, ws, positions, velocities, dt, step)
         enabled = model.topology.enabled
         ws_next = run(geometry, model, film, step, strict=not enabled)
@@ -414,9 +421,13 @@ class Simulation:
         ``liquid_volume`` and ``surfactant_amount`` are the film's, ``droplet_volume`` and
         ``droplet_surfactant_amount`` the droplets'; ``momentum`` and ``kinetic_energy`` are of
         film and droplets together. Energies in J: ``air_kinetic_energy`` of the air's added
-        mass on normal motion, ``surface_energy`` sum_i 2 A_i f(Gamma_i) (``physics.surfactant.
+        mass on normal motion, ``surface_energy`` sum_i 2 A_i f(s_i / A_i) (``physics.surfactant.
         free_energy``), ``gas_energy`` (``EnclosedGas.energy``, up to a constant), and
-        ``energy`` their sum with ``kinetic_energy``."""
+        ``energy`` their sum with ``kinetic_energy``. The areas A_i of the particles that close
+        a gas are their SPH areas scaled to the curved area of the gas's mesh
+        (``physics.gas.mesh_area``): the SPH areas' sum reads 0.5-1.7 % low and moves by 1e-3 as
+        the particles rearrange on a fixed surface, 2 gamma x that is far more than a ringing
+        mode's energy; other particles keep their SPH areas."""
         film, ws, p, drops = self.state, self._workspace, self.params, self.droplets
         speed = np.sqrt((film.velocities**2).sum(axis=1))
         mass = p.density * film.volumes
@@ -425,9 +436,15 @@ class Simulation:
         kinetic = float(0.5 * np.sum(mass * speed**2) + 0.5 * np.sum(drop_mass * drop_speed**2))
         normal = np.einsum("ij,ij->i", film.velocities, ws.normals)
         air = float(0.5 * p.air_added_mass * np.sum(ws.areas * normal**2))
-        surface = float(2.0 * ws.areas @ free_energy(
-            ws.concentration, p.equation_of_state, p.tension_clean, p.temperature,
-            p.saturation_concentration))
+        areas = ws.areas.copy()
+        for g in self.gas:  # a closed gas mesh gives the geometric area (see the docstring)
+            if g.triangles is not None and g.reference is None:
+                idx = g.particles
+                areas[idx] *= gas_model.mesh_area(film.positions[idx], ws.mean_curvature[idx],
+                                                  g.triangles) / areas[idx].sum()
+        surface = float(2.0 * areas @ free_energy(
+            film.surfactant_amount / areas, p.equation_of_state, p.tension_clean,
+            p.temperature, p.saturation_concentration))
         gas = float(sum(g.energy() for g in self.gas))
         return {
             "time": self.time,

@@ -9,7 +9,7 @@ import pytest
 
 from lamella import PointSurface, Simulation, sample
 from lamella.physics.air import AIR_DENSITY, bubble_added_mass, flat_film_added_mass
-from lamella.physics.gas import EnclosedGas, gas_volume, mesh_volume
+from lamella.physics.gas import EnclosedGas, gas_volume, mesh_area, mesh_volume
 from lamella.physics.surfactant import (
     EquationOfState,
     elasticity,
@@ -149,6 +149,39 @@ def test_mesh_volume_follows_the_geometry_not_the_arrangement(ratio):
     assert max(abs(m) for m in mesh) < 1e-5 * (1 if ratio == 25 else 5)
     assert abs(mesh[1] - mesh[0]) < 1e-4
     assert abs(sph[1] - sph[0]) > 1e-3
+
+
+def test_mesh_area_is_the_sphere_s_at_fourth_order_and_follows_the_geometry():
+    """The curved area of a sphere's mesh (flat triangles plus caps, issue #12 item 2's energy):
+    with the exact curvature it converges to 4 pi R^2 at fourth order in dx (the flat mesh alone
+    misses 1e-3); with the fitted curvature it moves by less than 1e-5 between a lattice and a
+    0.2 dx jitter, where the SPH areas' sum moves by more than 1e-3."""
+    radius = 0.012
+    exact = 4.0 * math.pi * radius**2
+    errors = {}
+    for ratio in (10, 25):
+        fitted = []
+        for jitter in (0.0, 0.2):
+            sim = Simulation(sample.sphere(radius, radius / ratio, seed=2, jitter=jitter))
+            ws, x = sim.workspace, sim.state.positions
+            gas = EnclosedGas(np.arange(sim.state.count)).measure(
+                x, ws.normals, ws.areas, ws.mean_curvature, sim.support_radius, remesh=True)
+            fitted.append((mesh_area(x, ws.mean_curvature, gas.triangles) / exact - 1.0,
+                           ws.areas.sum() / exact - 1.0))
+            if jitter == 0.0:
+                errors[ratio] = mesh_area(x, np.full(x.shape[0], 2.0 / radius),
+                                          gas.triangles) / exact - 1.0
+                flat = mesh_area(x, np.zeros(x.shape[0]), gas.triangles) / exact - 1.0
+        print(f"\nR/dx = {ratio}: A / (4 pi R^2) - 1 = {errors[ratio]:+.2e} (exact curvature), "
+              f"{flat:+.2e} (flat), fitted curvature lattice {fitted[0][0]:+.2e} -> jitter "
+              f"{fitted[1][0]:+.2e}; SPH areas {fitted[0][1]:+.2e} -> {fitted[1][1]:+.2e}")
+        assert abs(flat) > 1e-4
+        assert abs(fitted[1][0] - fitted[0][0]) < 1e-5
+        assert abs(fitted[1][1] - fitted[0][1]) > 1e-3
+    order = math.log(abs(errors[10] / errors[25])) / math.log(2.5)
+    print(f"order {order:.2f} (band > 3.5)")
+    assert abs(errors[10]) < 2e-5
+    assert order > 3.5
 
 
 def test_remeshing_keeps_the_volume_continuous():

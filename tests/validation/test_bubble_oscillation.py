@@ -83,27 +83,51 @@ def test_l2_frequency(mode, with_air):
     assert abs(measured / expected - 1) < 0.05
 
 
-def test_viscosity_damps_the_high_mode_at_the_rate_of_its_stress():
-    """Issue #12, items 5 and 6: the viscous stress on a curved film (tangential and normal
-    motion) damps the l = 2 high mode at the rate of the continuum stress. The scheme's own
-    drift of the mode's energy (it grows here; docs/design/dynamics.md, In-plane waves) is the
-    same with and without viscosity, so the difference of the two runs is the viscous rate."""
-    omega, w, v = eigenmode(1)
-    rates = {}
-    for viscosity in (0.0, PARAMS.viscosity):
-        state, _ = eigenmode_bubble(1, 0.0, spacing=BUBBLE_RADIUS / 10)  # R / dx = 10: 1.3k
-        sim = Simulation(state, PARAMS.replace(viscosity=viscosity),
-                         terms=default_terms(Hyperviscosity(factor=0.0)), enclosed="all")
-        times, energy = [], []
-        while sim.time < 40 * 2 * np.pi / omega:
-            times.append(sim.time)
-            energy.append(l2_energy(sim.state.positions, sim.state.velocities, omega))
-            sim.step()
-        rates[viscosity] = -0.5 * np.polyfit(times, np.log(energy), 1)[0]
-    measured = rates[PARAMS.viscosity] - rates[0.0]
+def ring(viscosity, steps):
+    """The l = 2 high mode at R/dx = 10 (1.3k particles), no regulariser, rung for ``steps``
+    steps: (the l = 2 energy's amplitude rate, 1/s; the whole film's energy change from the first
+    tenth of the run to the last over the mode's energy; the mode's energy in the first and the
+    last tenth, J; the simulation)."""
+    omega, _, _ = eigenmode(1)
+    state, _ = eigenmode_bubble(1, 0.0, spacing=BUBBLE_RADIUS / 10)
+    sim = Simulation(state, PARAMS.replace(viscosity=viscosity),
+                     terms=default_terms(Hyperviscosity(factor=0.0)), enclosed="all")
+    times, mode, total = [], [], []
+    for _ in range(steps):
+        times.append(sim.time)
+        mode.append(l2_energy(sim.state.positions, sim.state.velocities, omega))
+        if sim.steps % 10 == 0:
+            total.append(sim.diagnostics()["energy"])
+        sim.step()
+    tenth, n = len(mode) // 10, len(total) // 10
+    change = (np.mean(total[-n:]) - np.mean(total[:n])) / mode[0]
+    return (-0.5 * np.polyfit(times, np.log(mode), 1)[0], change, np.mean(mode[:tenth]),
+            np.mean(mode[-tenth:]), sim)
+
+
+def test_a_ringing_bubble_keeps_its_energy_and_viscosity_takes_it_at_the_rate_of_its_stress():
+    """Issue #12, items 2 and 5: the l = 2 high mode rings for 10^4 steps (0.72 s, 310 periods)
+    without dissipation, and 1500 steps with the film's viscosity. Without dissipation the
+    mode's energy must not change by more than a quarter of what the viscosity takes: with the
+    kick by dt of a varying step (symplectic Euler; dt follows the thinnest particle, which
+    rises and falls with the mode) it grew at 0.75 /s, its P2 amplitude by 67 % over this run;
+    the leapfrog kick (``stages.integrate``) keeps it. The whole film's energy (kinetic +
+    surface on the mesh's area + gas) stays within 30 % of the mode's energy (the rest of its
+    drift: docs/design/dynamics.md, Energy). With viscosity the mode decays at the rate of the
+    continuum stress rho h nu (2 D + tr D I), within the same quarter."""
+    _, w, v = eigenmode(1)
     expected = viscous_shape_mode_rate(PARAMS.viscosity / PARAMS.density, BUBBLE_RADIUS, w, v)
-    print(f"\nl = 2 high mode (w, v) = (1, {v:.3f}), R/dx = 10, {sim.steps} steps: energy rate "
-          f"{rates[0.0]:+.3f} /s without viscosity, {rates[PARAMS.viscosity]:+.3f} /s with; "
-          f"viscous part {measured:.4f} /s, expected {expected:.4f} /s "
-          f"({measured / expected - 1:+.1%}; band 15%)")
-    assert abs(measured / expected - 1) < 0.15
+    rate, change, first, last, sim = ring(0.0, 10_000)
+    print(f"\nl = 2 high mode, R/dx = 10, {sim.steps} steps ({sim.time:.3f} s), no dissipation: "
+          f"energy rate {rate:+.4f} /s (band {0.25 * expected:.4f} /s, a quarter of the viscous "
+          f"rate), mode energy {first:.3e} -> {last:.3e} J ({last / first - 1:+.2%}), the "
+          f"film's whole energy {change:+.2%} of the mode's (band 30%)")
+    measured, viscous_change, first, last, viscous = ring(PARAMS.viscosity, 1500)
+    print(f"with viscosity, {viscous.steps} steps: energy rate {measured:.4f} /s, expected "
+          f"{expected:.4f} /s ({measured / expected - 1:+.1%}; band 25%), mode energy "
+          f"{first:.3e} -> {last:.3e} J; the film's whole energy {viscous_change:+.2%} of the "
+          "mode's")
+    assert abs(rate) < 0.25 * expected
+    assert abs(change) < 0.30
+    assert abs(measured / expected - 1) < 0.25
+    assert viscous_change < 0.0

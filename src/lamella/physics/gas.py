@@ -26,9 +26,10 @@ right volume when c lies on the wall: the wall adds (x - c) . n = 0. The excess 
 p_in - p_out pushes each particle along its normal with the force q A_i n_i.
 
 Implicit step (PHYSICS.md 3b: an explicit gas caps dt near 1.4e-5 s at any resolution). With
-symplectic Euler, v' = v + dt (a + q A n / m) and x' = x + dt v', so the volume after the step,
-linearised exactly as dV = sum_i A_i (x'_i - x_i) . n_i, is V(q) = V* + K q with
-V* = V + dt sum_i A_i (v_i + dt a_i) . n_i and K = dt^2 sum_i A_i^2 / m_i (m_i the normal
+the leapfrog step (``stages.integrate``), v' = v + dt_k (a + q A n / m) and x' = x + dt v',
+dt_k = (dt_last + dt) / 2, so the volume after the step, linearised exactly as
+dV = sum_i A_i (x'_i - x_i) . n_i, is V(q) = V* + K q with
+V* = V + dt sum_i A_i (v_i + dt_k a_i) . n_i and K = dt dt_k sum_i A_i^2 / m_i (m_i the normal
 inertia: film plus added air mass). The state law (p_out + q) V(q)^k = C is solved for q: in
 closed form for k = 1, by Newton's method otherwise.
 """
@@ -42,10 +43,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from lamella._validate import positive
-from lamella.backends.numba.gas import mesh_volume_sums
+from lamella.backends.numba.gas import mesh_area_sums, mesh_volume_sums
 from lamella.mesh import film_mesh, mesh_boundary_edges
 
-__all__ = ["REMESH_STEPS", "EnclosedGas", "gas_volume", "mesh_volume"]
+__all__ = ["REMESH_STEPS", "EnclosedGas", "gas_volume", "mesh_area", "mesh_volume"]
 
 REMESH_STEPS = 32
 """Steps between re-meshings of a gas's film (at steps that are multiples of it)."""
@@ -74,6 +75,18 @@ def mesh_volume(positions: np.ndarray, curvature: np.ndarray, triangles: np.ndar
                                   np.ascontiguousarray(triangles, dtype=np.int64),
                                   np.ascontiguousarray(centre, dtype=np.float64))
     return flat / 6.0 + caps / 96.0
+
+
+def mesh_area(positions: np.ndarray, curvature: np.ndarray, triangles: np.ndarray) -> float:
+    """Area of the curved film over the triangle mesh ``triangles`` (T, 3) of ``positions``
+    (N, 3), m: the flat triangles plus each one's cap, the sphere of the mean curvature
+    ``curvature`` (N,), 1/m, through its vertices (``backends.numba.gas.mesh_area_sums``), m^2.
+    Exact to leading order on a sphere; unlike the sum of the SPH areas it does not move as the
+    particles rearrange on a fixed surface."""
+    flat, caps = mesh_area_sums(np.ascontiguousarray(positions, dtype=np.float64),
+                                np.ascontiguousarray(curvature, dtype=np.float64),
+                                np.ascontiguousarray(triangles, dtype=np.int64))
+    return flat + caps
 
 
 @dataclass

@@ -1,6 +1,12 @@
-"""Integration stage (symplectic Euler): the kick v(t + dt) = v + dt a, the regularising
-filters, the wires' prescribed motion, obstacle contact, and the drift x(t + dt) = x + dt v
-(or the XSPH-smoothed velocity)."""
+"""Integration stage (leapfrog): the kick v(t + dt / 2) = v(t - dt_last / 2) + (dt_last + dt) / 2
+a(t), the regularising filters, the wires' prescribed motion, obstacle contact, and the drift
+x(t + dt) = x + dt v(t + dt / 2) (or the XSPH-smoothed velocity).
+
+The kick spans the mean of the last step and this one (the first kick is dt: the initial
+velocities count as half a step before the start). Kicking by dt itself (symplectic Euler
+with a varying step) is first order in the step's changes: dt follows the film's thinnest
+particle, which rises and falls with an oscillation, and that correlation pumped energy into a
+ringing bubble (issue #12, item 2; ``docs/design/dynamics.md``, Energy)."""
 
 from __future__ import annotations
 
@@ -17,14 +23,15 @@ __all__ = ["integrate"]
 
 
 def integrate(model: Model, state: SimState, ws: Workspace, tangential: np.ndarray,
-              normal: np.ndarray, dt: float, step: int
+              normal: np.ndarray, kick_dt: float, dt: float, step: int
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """(positions (N, 3) m and velocities (N, 3) m/s at t + dt, the acceleration used (N, 3)
     m/s^2, the number of obstacle contacts). ``tangential`` (N, 3) and ``normal`` (N,): the
-    accelerations of the forces and gas stages, m/s^2."""
+    accelerations of the forces and gas stages, m/s^2; ``kick_dt``: the velocities' step, dt:
+    the positions', s."""
     p, film, normals, wire, free = model.params, state.film, ws.normals, ws.wire, ws.free
     acceleration = compose(tangential, normal, normals)
-    velocities = kick(film.velocities, acceleration, dt)
+    velocities = kick(film.velocities, acceleration, kick_dt)
     check_fields(step, p.max_speed, velocity=velocities)
     for term in model.terms:
         if term.kind == "filter":
