@@ -425,9 +425,9 @@ class Simulation:
         free_energy``), ``gas_energy`` (``EnclosedGas.energy``, up to a constant), and
         ``energy`` their sum with ``kinetic_energy``. The areas A_i of the particles that close
         a gas are their SPH areas scaled to the curved area of the gas's mesh
-        (``physics.gas.mesh_area``): the SPH areas' sum reads 0.5-1.7 % low and moves by 1e-3 as
-        the particles rearrange on a fixed surface, 2 gamma x that is far more than a ringing
-        mode's energy; other particles keep their SPH areas."""
+        (``physics.gas.mesh_area``): on a sphere the SPH areas' sum reads 0.6-1.7 % low and
+        moves by 5e-3 between a lattice and a 0.2 dx jitter, and 2 gamma x that is far more
+        than a ringing mode's energy; other particles keep their SPH areas."""
         film, ws, p, drops = self.state, self._workspace, self.params, self.droplets
         speed = np.sqrt((film.velocities**2).sum(axis=1))
         mass = p.density * film.volumes

@@ -110,8 +110,8 @@ def test_a_ringing_bubble_keeps_its_energy_and_viscosity_takes_it_at_the_rate_of
     without dissipation, and 1500 steps with the film's viscosity. Without dissipation the
     mode's energy must not change by more than a quarter of what the viscosity takes: with the
     kick by dt of a varying step (symplectic Euler; dt follows the thinnest particle, which
-    rises and falls with the mode) it grew at 0.75 /s, its P2 amplitude by 67 % over this run;
-    the leapfrog kick (``stages.integrate``) keeps it. The whole film's energy (kinetic +
+    rises and falls with the mode) it grew at 0.75 /s (benchmarks/inplane_damping.py, 40
+    periods); the leapfrog kick (``stages.integrate``) keeps it. The whole film's energy (kinetic +
     surface on the mesh's area + gas) stays within 30 % of the mode's energy (the rest of its
     drift: docs/design/dynamics.md, Energy). With viscosity the mode decays at the rate of the
     continuum stress rho h nu (2 D + tr D I), within the same quarter."""
