@@ -33,7 +33,8 @@ RADIUS, THICKNESS, GAMMA0 = 0.01, 5e-7, 4.1e-6  # m, m, mol/m^2
 
 
 def run_case(case: str, ratio: float, periods: float, mode: int, amplitude: float,
-             courant: float, overrides: dict | None = None, air: bool = False) -> dict:
+             courant: float, overrides: dict | None = None, air: bool = False,
+             freeze_dt: bool = False) -> dict:
     from scipy.optimize import curve_fit
 
     from lamella import sample
@@ -66,6 +67,8 @@ def run_case(case: str, ratio: float, periods: float, mode: int, amplitude: floa
                                                                 amplitude)
     sim = Simulation(state, params, terms=default_terms(hyper), enclosed="all")
     omega = float(omegas[mode])
+    # --freeze-dt: every step at 0.95 x the first stable dt (a varying dt's share of a drift)
+    fixed_dt = 0.95 * sim.stable_dt()[0] if freeze_dt else None
     times, signal, energy, total = [], [], [], []
     while sim.time < periods * 2 * math.pi / omega:
         times.append(sim.time)
@@ -73,7 +76,7 @@ def run_case(case: str, ratio: float, periods: float, mode: int, amplitude: floa
         energy.append(l2_energy(sim.state.positions, sim.state.velocities, omega))
         if sim.steps % 10 == 0:
             total.append(sim.diagnostics()["energy"])
-        sim.step()
+        sim.step(fixed_dt)
     t, y = np.array(times), np.array(signal)
     # the l = 2 energy (all five m) decays as exp(-2 lambda t)
     energy_rate = float(-0.5 * np.polyfit(t, np.log(energy), 1)[0])
@@ -95,7 +98,7 @@ def run_case(case: str, ratio: float, periods: float, mode: int, amplitude: floa
                 / energy[0]),
             "rate_sigma": float(math.sqrt(cov[1, 1])), "steps": sim.steps,
             "duration_s": float(t[-1]), "dt_bound": sim.dt_bound,
-            "overrides": overrides or {},
+            "overrides": overrides or {}, "freeze_dt": freeze_dt,
             "events": {k: n for k, n in sim.events.items() if n},
             "viscous_rate_expected": viscous_shape_mode_rate(
                 params.viscosity / params.density, RADIUS, w, v, params.density * THICKNESS,
@@ -113,6 +116,8 @@ def main() -> None:
                         "motion (as the oscillating_bubble preset)")
     parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                         help="a FilmParameters field (float) for --case runs")
+    parser.add_argument("--freeze-dt", action="store_true", help="every step at 0.95 x the "
+                        "first stable dt (--case runs)")
     parser.add_argument("--case", choices=CASES, help="run one case here (else all, each in "
                         "its own process, two at a time)")
     parser.add_argument("--out", help="JSON file")
@@ -121,7 +126,7 @@ def main() -> None:
         print(json.dumps(run_case(args.case, args.ratio, args.periods, args.mode,
                                   args.amplitude, args.courant,
                                   {k: float(v) for k, v in (a.split("=") for a in args.param)},
-                                  args.air)))
+                                  args.air, args.freeze_dt)))
         return
     env = dict(os.environ, NUMBA_NUM_THREADS="1")
     records = []
