@@ -107,13 +107,14 @@ def ring(viscosity, steps):
 
 def test_a_ringing_bubble_keeps_its_energy_and_viscosity_takes_it_at_the_rate_of_its_stress():
     """Issue #12, items 2 and 5: the l = 2 high mode rings for 10^4 steps (0.72 s, 310 periods)
-    without dissipation, and 1500 steps with the film's viscosity. Without dissipation the
-    mode's energy must not change by more than a quarter of what the viscosity takes: with the
-    kick by dt of a varying step (symplectic Euler; dt follows the thinnest particle, which
-    rises and falls with the mode) it grew at 0.75 /s (benchmarks/inplane_damping.py, 40
-    periods); the leapfrog kick (``stages.integrate``) keeps it. The whole film's energy (kinetic +
-    surface on the mesh's area + gas) stays within 30 % of the mode's energy (the rest of its
-    drift: docs/design/dynamics.md, Energy). With viscosity the mode decays at the rate of the
+    without dissipation, and 3000 steps (130 periods) with the film's viscosity (a shorter fit
+    scatters: +27 % at 1500 steps against +8.6 % at 3000). Without dissipation the mode's
+    energy must not change by more than a quarter of what the viscosity takes: with the kick by
+    dt of a varying step (symplectic Euler; dt follows the thinnest particle, which rises and
+    falls with the mode) it grew at 0.75 /s (benchmarks/inplane_damping.py, 40 periods); the
+    leapfrog kick (``stages.integrate``) keeps it. The whole film's energy (kinetic + surface
+    on the mesh's area + gas) stays within 30 % of the mode's energy (the rest of its drift:
+    docs/design/dynamics.md, Energy). With viscosity the mode decays at the rate of the
     continuum stress rho h nu (2 D + tr D I), within the same quarter."""
     _, w, v = eigenmode(1)
     expected = viscous_shape_mode_rate(PARAMS.viscosity / PARAMS.density, BUBBLE_RADIUS, w, v)
@@ -122,7 +123,7 @@ def test_a_ringing_bubble_keeps_its_energy_and_viscosity_takes_it_at_the_rate_of
           f"energy rate {rate:+.4f} /s (band {0.25 * expected:.4f} /s, a quarter of the viscous "
           f"rate), mode energy {first:.3e} -> {last:.3e} J ({last / first - 1:+.2%}), the "
           f"film's whole energy {change:+.2%} of the mode's (band 30%)")
-    measured, viscous_change, first, last, viscous = ring(PARAMS.viscosity, 1500)
+    measured, viscous_change, first, last, viscous = ring(PARAMS.viscosity, 3000)
     print(f"with viscosity, {viscous.steps} steps: energy rate {measured:.4f} /s, expected "
           f"{expected:.4f} /s ({measured / expected - 1:+.1%}; band 25%), mode energy "
           f"{first:.3e} -> {last:.3e} J; the film's whole energy {viscous_change:+.2%} of the "
