@@ -117,7 +117,7 @@ def main() -> None:
     parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                         help="a FilmParameters field (float) for --case runs")
     parser.add_argument("--freeze-dt", action="store_true", help="every step at 0.95 x the "
-                        "first stable dt (--case runs)")
+                        "first stable dt")
     parser.add_argument("--case", choices=CASES, help="run one case here (else all, each in "
                         "its own process, two at a time)")
     parser.add_argument("--out", help="JSON file")
@@ -134,7 +134,8 @@ def main() -> None:
         children = [subprocess.Popen(
             [sys.executable, __file__, "--case", case, "--ratio", str(args.ratio), "--periods",
              str(args.periods), "--mode", str(args.mode), "--amplitude", str(args.amplitude),
-             "--courant", str(args.courant), *(["--air"] if args.air else [])],
+             "--courant", str(args.courant), *(["--air"] if args.air else []),
+             *(["--freeze-dt"] if args.freeze_dt else [])],
             stdout=subprocess.PIPE, text=True, env=env) for case in pair]
         for child in children:
             out, _ = child.communicate()
