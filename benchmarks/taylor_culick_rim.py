@@ -57,12 +57,18 @@ def run_case(thickness: float, jitter: float, courant: float) -> dict:
         sim = Simulation(state, params, ruptures=[Rupture(0.0, (0.0, 0.0, 0.0), 4 * SPACING)])
         gamma = float(sim.workspace.surface_tension.mean())
         v_tc = float(np.sqrt(2.0 * gamma / (params.density * thickness)))
-        impulse, times, hole, band = 0.0, [], [], []
+        impulse, impulse_mass, times, hole, band = 0.0, 0.0, [], [], []
         while not hole or hole[-1] < 20 * SPACING:
             w = sim.workspace.edge_weight
             r = np.hypot(sim.state.positions[:, 0], sim.state.positions[:, 1])
             r_band = float(np.sum(w * r) / w.sum()) if w.sum() > 0.0 else 4 * SPACING
-            impulse += 2.0 * gamma * 2.0 * np.pi * r_band * sim.step()
+            vr = radial(sim.state.positions, sim.state.velocities)
+            moving = vr > 0.5 * v_tc
+            r_mass = (float(np.sum(sim.state.volumes[moving] * r[moving])
+                            / sim.state.volumes[moving].sum()) if moving.any() else r_band)
+            dt = sim.step()
+            impulse += 2.0 * gamma * 2.0 * np.pi * r_band * dt
+            impulse_mass += 2.0 * gamma * 2.0 * np.pi * r_mass * dt
             r = np.hypot(sim.state.positions[:, 0], sim.state.positions[:, 1])
             w = sim.workspace.edge_weight
             times.append(sim.time)
@@ -88,6 +94,7 @@ def run_case(thickness: float, jitter: float, courant: float) -> dict:
             "hole_speed_over_v_tc": float(np.polyfit(times[fit], hole[fit], 1)[0] / v_tc),
             "band_speed_over_v_tc": float(np.polyfit(times[fit], band[fit], 1)[0] / v_tc),
             "momentum_over_impulse": momentum / impulse,
+            "momentum_over_impulse_at_moving_mass": momentum / impulse_mass,
             "droplet_share_of_swept_liquid": float(drops.volumes.sum() / swept),
             "droplet_mean_outward_speed_over_v_tc": drop_speed,
             "conversions_by_cause": causes,

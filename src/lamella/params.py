@@ -16,7 +16,7 @@ import numpy as np
 from lamella._validate import parse_enum
 from lamella.kernels import KernelKind
 from lamella.parameters import check, parameter
-from lamella.physics.surfactant import EquationOfState
+from lamella.physics.surfactant import EquationOfState, collapse_concentration
 
 __all__ = ["FilmParameters"]
 
@@ -43,6 +43,12 @@ class FilmParameters:
         EquationOfState.LINEAR, unit="", scene="surfactant.equation_of_state",
         description="gamma(Gamma): 'linear' gamma0 - R T Gamma or 'langmuir' "
         "gamma0 + R T Gamma_inf ln(1 - Gamma/Gamma_inf).")
+    minimum_tension: float = parameter(
+        0.02, unit="N/m", ge=0, scene="surfactant.minimum_tension",
+        description="Tension of a fully compressed surface: beyond the concentration where the "
+        "law reaches it the monolayer has collapsed and the tension holds (elasticity 0); "
+        "0.02 is water's 0.072 less a typical collapse pressure of 0.05 N/m; 0: no floor (a "
+        "tension <= 0 or the Langmuir saturation is a defect).")
     temperature: float = parameter(293.15, unit="K", gt=0, scene="surfactant.temperature",
                                    description="Temperature T.")
     saturation_concentration: float = parameter(
@@ -105,6 +111,17 @@ class FilmParameters:
                              "three finite numbers, not all 0")
         set_(self, "gravity_rotation_axis", tuple(float(a) for a in axis))
         check(self)
+        if not self.minimum_tension < self.tension_clean:
+            raise ValueError(f"minimum_tension: {self.minimum_tension!r} N/m; allowed: >= 0 and "
+                             f"below tension_clean = {self.tension_clean!r} N/m")
+
+    @property
+    def collapse_concentration(self) -> float:
+        """Gamma_c, mol/m^2: where the equation of state reaches ``minimum_tension`` (inf
+        without one; ``lamella.physics.surfactant``)."""
+        return collapse_concentration(self.equation_of_state, self.tension_clean,
+                                      self.temperature, self.saturation_concentration,
+                                      self.minimum_tension)
 
     def gravity_at(self, time: float) -> np.ndarray:
         """Gravity at ``time`` (s), (3,) m/s^2: ``gravity`` turned by gravity_rotation_rate x

@@ -444,7 +444,7 @@ class Simulation:
                                                   g.triangles) / areas[idx].sum()
         surface = float(2.0 * areas @ free_energy(
             film.surfactant_amount / areas, p.equation_of_state, p.tension_clean,
-            p.temperature, p.saturation_concentration))
+            p.temperature, p.saturation_concentration, p.minimum_tension))
         gas = float(sum(g.energy() for g in self.gas))
         return {
             "time": self.time,

@@ -12,11 +12,13 @@ from lamella.physics.air import AIR_DENSITY, bubble_added_mass, flat_film_added_
 from lamella.physics.gas import EnclosedGas, gas_volume, mesh_area, mesh_volume
 from lamella.physics.surfactant import (
     EquationOfState,
+    collapse_concentration,
     elasticity,
+    free_energy,
     surface_tension,
     with_concentration,
 )
-from lamella.physics.thickness import advect_thickness, match_volume, xsph_velocity
+from lamella.physics.thickness import MAX_STRAIN, advect_thickness, match_volume, xsph_velocity
 
 R_GAS = 8.31446261815324  # J/(mol K), CODATA 2018 (exact: N_A k_B)
 T = 293.15  # K
@@ -53,6 +55,39 @@ def test_elasticity_is_two_gamma_times_the_slope(eos):
              - surface_tension(conc - step, eos, GAMMA0, T, G_INF)) / (2.0 * step)
     expected = 2.0 * conc * np.abs(slope)
     assert np.allclose(elasticity(conc, eos, T, G_INF), expected, rtol=1e-6, atol=0.0)
+
+
+@pytest.mark.parametrize(("eos", "clean"), [(LINEAR, 0.04), (LANGMUIR, 0.072)])
+def test_a_compressed_surface_holds_the_minimum_tension_with_no_elasticity(eos, clean):
+    minimum = 0.02
+    collapse = collapse_concentration(eos, clean, T, G_INF, minimum)
+    assert surface_tension(np.array([collapse]), eos, clean, T, G_INF)[0] == \
+        pytest.approx(minimum, rel=1e-12)
+    conc = collapse * np.array([0.5, 0.9, 0.999, 1.001, 1.5, 3.0])
+    gamma = surface_tension(conc, eos, clean, T, G_INF, minimum)
+    below = conc < collapse
+    assert np.array_equal(gamma[below], surface_tension(conc[below], eos, clean, T, G_INF))
+    assert np.all(gamma[~below] == minimum) and np.all(gamma[below] > minimum)
+    modulus = elasticity(conc, eos, T, G_INF, collapse)
+    assert np.all(modulus[~below] == 0.0)
+    assert np.array_equal(modulus[below], elasticity(conc[below], eos, T, G_INF))
+    # the free energy stays the one whose f - Gamma f' is the tension, and is continuous
+    step = 1e-7 * collapse
+    f = free_energy(conc, eos, clean, T, G_INF, minimum)
+    slope = (free_energy(conc + step, eos, clean, T, G_INF, minimum)
+             - free_energy(conc - step, eos, clean, T, G_INF, minimum)) / (2.0 * step)
+    assert np.allclose(f - conc * slope, gamma, rtol=1e-6, atol=0.0)
+    edge = free_energy(collapse * np.array([1 - 1e-9, 1 + 1e-9]), eos, clean, T, G_INF, minimum)
+    assert abs(edge[1] - edge[0]) < 1e-6 * abs(edge[0])  # a jump would be of order f itself
+    assert math.isinf(collapse_concentration(eos, clean, T, G_INF, 0.0))
+
+
+def test_minimum_tension_must_be_below_the_clean_tension():
+    from lamella.params import FilmParameters
+
+    with pytest.raises(ValueError, match="minimum_tension"):
+        FilmParameters(minimum_tension=0.05)
+    assert math.isinf(FilmParameters(minimum_tension=0.0).collapse_concentration)
 
 
 # --- air added mass -----------------------------------------------------------------------------
@@ -301,9 +336,13 @@ def test_advect_formula(dt, rate):
     before = advected.copy()
     out = advect_thickness(advected, measured, divergence, dt, rate)
     blend = min(1.0, dt * rate)
-    expected = (1.0 - blend) * advected * np.exp(-dt * divergence) + blend * measured
+    strain = np.clip(dt * divergence, -MAX_STRAIN, MAX_STRAIN)  # capped: bounded by construction
+    expected = (1.0 - blend) * advected * np.exp(-strain) + blend * measured
     assert np.allclose(out, expected, rtol=1e-13, atol=0.0)
     assert np.all(out > 0.0)
+    if blend == 0.0:
+        assert np.all(out <= advected * np.e * (1 + 1e-15))
+        assert np.all(out >= advected / np.e * (1 - 1e-15))
     assert np.array_equal(advected, before)  # the input is not modified
 
 

@@ -140,7 +140,7 @@ def test_a_film_that_turns_entirely_into_droplets_keeps_one_particle_and_moves_t
     state.flags[:] = 0
     state.rims = ()
     keep = np.zeros(state.count, dtype=bool)
-    keep[[0, 1, 40, 41, 80]] = True  # scattered particles: no film among them
+    keep[[0, 2, 4, 38, 40]] = True  # 2 dx apart: neighbours, but too few to be a film
     from lamella.topology.transitions import select_particles
 
     state = select_particles(state, keep)

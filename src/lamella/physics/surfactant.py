@@ -10,6 +10,13 @@ Equations of state (gamma: tension of ONE interface, N/m; R the gas constant, T 
 - Langmuir (Szyszkowski): gamma = gamma0 + R T Gamma_inf ln(1 - Gamma / Gamma_inf), defined for
   Gamma < Gamma_inf (a concentration at or above saturation is an error).
 
+A compressed surface cannot lower its tension without bound: a monolayer collapses (or a soluble
+surfactant leaves for the bulk) at a surface pressure of about 0.05 N/m, so the tension of a
+compressed surface holds at ``minimum_tension`` (FilmParameters; 0.02 N/m, water's 0.072 less
+that collapse pressure) above the collapse concentration Gamma_c (gamma(Gamma_c) = the
+minimum, ``collapse_concentration``), where the elasticity is 0. A retracting rim, which
+gathers the surfactant of the film it sweeps, sits there (docs/design/dynamics.md).
+
 Film (Gibbs) elasticity of both faces: E = 2 Gamma |dgamma/dGamma| (N/m); the in-plane (Marangoni)
 wave speed is sqrt(E / (rho h)).
 
@@ -30,8 +37,8 @@ import numpy as np
 
 from lamella.operators import pair_exchange
 
-__all__ = ["GAS_CONSTANT", "EquationOfState", "diffusion_rate", "elasticity", "free_energy",
-           "surface_tension", "with_concentration"]
+__all__ = ["GAS_CONSTANT", "EquationOfState", "collapse_concentration", "diffusion_rate",
+           "elasticity", "free_energy", "surface_tension", "with_concentration"]
 
 GAS_CONSTANT = 8.314462618  # J/(mol K)
 
@@ -43,8 +50,20 @@ class EquationOfState(enum.Enum):
     LANGMUIR = "langmuir"
 
 
+def collapse_concentration(eos: EquationOfState, tension_clean: float, temperature: float,
+                           saturation: float, minimum: float) -> float:
+    """Gamma_c, mol/m^2: the concentration whose tension is ``minimum`` (N/m); inf for a
+    minimum <= 0 (no collapse). Arguments as in ``surface_tension``."""
+    if minimum <= 0.0:
+        return math.inf
+    rt = GAS_CONSTANT * temperature
+    if eos is EquationOfState.LINEAR:
+        return max(tension_clean - minimum, 0.0) / rt
+    return -saturation * math.expm1(min(minimum - tension_clean, 0.0) / (rt * saturation))
+
+
 def surface_tension(concentration: np.ndarray, eos: EquationOfState, tension_clean: float,
-                    temperature: float, saturation: float) -> np.ndarray:
+                    temperature: float, saturation: float, minimum: float = 0.0) -> np.ndarray:
     """gamma(Gamma) of one interface, N/m.
 
     Args:
@@ -53,23 +72,40 @@ def surface_tension(concentration: np.ndarray, eos: EquationOfState, tension_cle
         tension_clean: gamma0, the tension without surfactant, N/m.
         temperature: T, K.
         saturation: Gamma_inf, mol/m^2 (Langmuir only).
+        minimum: the collapsed surface's tension, N/m (module docstring); 0: none (the law
+            goes on to tensions <= 0, or to the Langmuir saturation).
     """
     rt = GAS_CONSTANT * temperature
+    collapse = collapse_concentration(eos, tension_clean, temperature, saturation, minimum)
+    g = np.minimum(concentration, collapse)
     if eos is EquationOfState.LINEAR:
-        return tension_clean - rt * concentration
-    return tension_clean + rt * saturation * np.log1p(-concentration / saturation)
+        tension = tension_clean - rt * g
+    else:
+        tension = tension_clean + rt * saturation * np.log1p(-g / saturation)
+    if math.isfinite(collapse):
+        return np.where(g >= collapse, minimum, np.maximum(tension, minimum))
+    return tension
 
 
 def free_energy(concentration: np.ndarray, eos: EquationOfState, tension_clean: float,
-                temperature: float, saturation: float) -> np.ndarray:
+                temperature: float, saturation: float, minimum: float = 0.0) -> np.ndarray:
     """f(Gamma), the free energy per area of one interface with its surfactant, J/m^2: the
     function with f - Gamma f' = gamma(Gamma) (``surface_tension``; arguments alike), so that
     the film's interfacial energy is sum_i 2 A_i f(Gamma_i) at fixed amounts s_i = Gamma_i A_i.
     Defined up to a term c Gamma, whose sum over the film, 2 c sum_i s_i, is conserved.
     Linear: gamma0 + R T Gamma (ln Gamma - 1); Langmuir: gamma0 + R T (Gamma ln Gamma +
-    (Gamma_inf - Gamma) ln(Gamma_inf - Gamma) - Gamma_inf ln Gamma_inf)."""
+    (Gamma_inf - Gamma) ln(Gamma_inf - Gamma) - Gamma_inf ln Gamma_inf); beyond the collapse
+    concentration Gamma_c its tangent at Gamma_c (f - Gamma f' = the minimum tension)."""
     rt = GAS_CONSTANT * temperature
     g = np.asarray(concentration, dtype=np.float64)
+    collapse = collapse_concentration(eos, tension_clean, temperature, saturation, minimum)
+    if math.isfinite(collapse) and np.any(g > collapse):
+        at = np.array([collapse])
+        value = free_energy(at, eos, tension_clean, temperature, saturation)[0]
+        slope = (value - minimum) / collapse if collapse > 0.0 else 0.0
+        inside = free_energy(np.minimum(g, collapse), eos, tension_clean, temperature,
+                             saturation)
+        return np.where(g > collapse, value + slope * (g - collapse), inside)
     with np.errstate(divide="ignore", invalid="ignore"):
         g_log_g = np.where(g > 0.0, g * np.log(np.where(g > 0.0, g, 1.0)), 0.0)
         if eos is EquationOfState.LINEAR:
@@ -80,12 +116,17 @@ def free_energy(concentration: np.ndarray, eos: EquationOfState, tension_clean: 
 
 
 def elasticity(concentration: np.ndarray, eos: EquationOfState, temperature: float,
-               saturation: float) -> np.ndarray:
-    """Film elasticity E = 2 Gamma |dgamma/dGamma| of both faces, N/m."""
+               saturation: float, collapse: float = math.inf) -> np.ndarray:
+    """Film elasticity E = 2 Gamma |dgamma/dGamma| of both faces, N/m; 0 at or beyond the
+    ``collapse`` concentration Gamma_c (mol/m^2, ``collapse_concentration``)."""
     rt = GAS_CONSTANT * temperature
+    g = np.asarray(concentration, dtype=np.float64)
     if eos is EquationOfState.LINEAR:
-        return 2.0 * rt * concentration
-    return 2.0 * rt * concentration * saturation / (saturation - concentration)
+        modulus = 2.0 * rt * g
+    else:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            modulus = 2.0 * rt * g * saturation / (saturation - g)
+    return np.where(g < collapse, modulus, 0.0) if math.isfinite(collapse) else modulus
 
 
 def diffusion_rate(offsets, indices, pair_weights, areas, concentration,

@@ -17,20 +17,26 @@ import numpy as np
 
 from lamella.backends.numba.thickness import projected_density, xsph_velocity
 
-__all__ = ["advect_thickness", "match_volume", "projected_density", "xsph_velocity"]
+__all__ = ["MAX_STRAIN", "advect_thickness", "match_volume", "projected_density", "xsph_velocity"]
+
+
+MAX_STRAIN = 1.0
+"""Largest |dt div_s(u)| of one step in the thickness advection: the advection bound keeps a
+resolved flow below it (dt |v| <= 0.8 dx); a one-sided divergence on a neighbourhood of a few
+particles (a rim, a pinch) can read 1e8 /s and overflow e^(-dt div u)."""
 
 
 def advect_thickness(advected: np.ndarray, measured: np.ndarray, divergence: np.ndarray,
                      dt: float, blend_rate: float) -> np.ndarray:
     """The advected thickness after one step, m: Dh/Dt = -h div_s(u) integrated exactly over the
-    step (h e^(-dt div u), always positive), then relaxed towards the thickness from the
-    particle distribution at ``blend_rate`` (1/s).
+    step (h e^(-dt div u), always positive, |dt div u| capped at ``MAX_STRAIN``), then relaxed
+    towards the thickness from the particle distribution at ``blend_rate`` (1/s).
 
     Args:
         advected: h_hat (N,), m. measured: h from sum V W (N,), m. divergence: div_s(u) (N,),
         1/s. dt: s. blend_rate: 1/s.
     """
-    out = advected * np.exp(-dt * divergence)
+    out = advected * np.exp(-np.clip(dt * divergence, -MAX_STRAIN, MAX_STRAIN))
     out += min(1.0, dt * blend_rate) * (measured - out)
     return out
 

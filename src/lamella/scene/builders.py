@@ -35,6 +35,7 @@ from lamella.physics.external import Poke
 from lamella.physics.surfactant import (
     GAS_CONSTANT,
     EquationOfState,
+    collapse_concentration,
     elasticity,
     surface_tension,
 )
@@ -388,7 +389,8 @@ def _concentrations(scene: Scene) -> list[tuple[str, float]]:
 
 
 def _surfactant_problems(scene: Scene) -> list[str]:
-    """Concentrations at or above the Langmuir saturation, or whose tension is not > 0."""
+    """Concentrations at or above the Langmuir saturation, whose tension is not > 0, or at
+    which the surface has collapsed (``FilmParameters.minimum_tension``)."""
     s, problems = scene.surfactant, []
     rt = GAS_CONSTANT * s.temperature
     langmuir = EquationOfState(s.equation_of_state) is EquationOfState.LANGMUIR
@@ -397,6 +399,10 @@ def _surfactant_problems(scene: Scene) -> list[str]:
             -s.tension_clean / (rt * s.saturation_concentration))
     else:
         highest = s.tension_clean / rt
+    eos = EquationOfState(s.equation_of_state)
+    collapse = (collapse_concentration(eos, s.tension_clean, s.temperature,
+                                       s.saturation_concentration, s.minimum_tension)
+                if s.minimum_tension < s.tension_clean else math.inf)
     for key, c in _concentrations(scene):
         if langmuir and c >= s.saturation_concentration:
             problems.append(f"{key}: {c!r} mol/m^2 is at or above the Langmuir saturation "
@@ -408,6 +414,12 @@ def _surfactant_problems(scene: Scene) -> list[str]:
                             f"{_tension(scene, c):.4g} N/m ({s.equation_of_state} law, "
                             f"surfactant.tension_clean = {s.tension_clean!r} N/m); allowed: < "
                             f"{highest:.4g} mol/m^2 (a tension > 0)")
+        elif c >= collapse:
+            problems.append(f"{key}: {c!r} mol/m^2 is at or above the collapse concentration "
+                            f"{collapse:.4g} mol/m^2, where the tension reaches "
+                            f"surfactant.minimum_tension = {s.minimum_tension!r} N/m (a "
+                            f"collapsed surface, no elasticity); allowed: < {collapse:.4g} "
+                            "mol/m^2")
     return problems
 
 

@@ -15,6 +15,7 @@ from lamella.physics.gas import EnclosedGas
 from lamella.physics.thickness import match_volume
 from lamella.stages.geometry import geometry
 from lamella.state import FilmState
+from lamella.topology.edges import dilated
 from lamella.topology.resample import ResampleBudgetError, resample
 from lamella.topology.transitions import capture_droplets, drip, neighbourhood_stats, to_droplets
 from lamella.workspace import Workspace
@@ -74,14 +75,7 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
         free_neighbors, nearest = neighbourhood_stats(nb.offsets, nb.indices, film.positions,
                                                       free)
         lonely = free & ~convert & (free_neighbors - 1 < t.min_neighbors)
-        edge = f.edge_weight
-        interior = edge == 0.0
-        if interior.any():
-            reference = float(np.median(f.thickness[interior]))
-            rim = free & (edge > 0.5) & (f.thickness > t.rim_thickness_ratio * reference)
-        else:
-            rim = np.zeros(film.count, dtype=bool)
-        shed = (lonely | rim) & ~opened & ~convert
+        shed = lonely & ~opened & ~convert
         events["film_to_droplet"] += int(shed.sum())
         convert |= opened | shed
         if not convert.any():
@@ -101,7 +95,8 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
             return film, ws, drops, []
     f = ws
     free = ~wire_mask(film)
-    inside = f.edge_weight <= 0.5
+    nb = f.surface.neighbors  # a rim (an edge particle in the support) keeps its liquid
+    inside = dilated(nb.offsets, nb.indices, f.edge_weight) <= 0.5
     if inside.any():  # liquid gathered beyond what a film particle holds drips off
         limit = t.rim_thickness_ratio * float(np.median(f.thickness[inside]))
         heavy = free & inside & (f.thickness > limit)

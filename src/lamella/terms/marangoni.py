@@ -30,7 +30,12 @@ from lamella.parameters import parameter
 from lamella.physics.marangoni import pair_pressure_acceleration
 from lamella.physics.surfactant import elasticity
 from lamella.terms.base import Term
-from lamella.topology.edges import edge_traction, rows_subset, shock_viscosity_acceleration
+from lamella.topology.edges import (
+    dilated,
+    edge_traction,
+    rows_subset,
+    shock_viscosity_acceleration,
+)
 
 __all__ = ["Marangoni", "MarangoniForm"]
 
@@ -82,7 +87,8 @@ class Marangoni(Term):
     def dt_bounds(self, model, state, ws):
         p = model.params
         modulus = float(elasticity(ws.concentration, p.equation_of_state, p.temperature,
-                                   p.saturation_concentration).max()) + self.background_pressure
+                                   p.saturation_concentration, p.collapse_concentration).max()
+                        ) + self.background_pressure
         if modulus <= 0.0:
             return {}
         return {"marangoni": model.spacing / math.sqrt(
@@ -94,22 +100,21 @@ def free_edge_acceleration(model, state, ws, pressure: np.ndarray) -> np.ndarray
     zero on films without free edges. ``pressure``: the pair form's 2-D pressure P, (N,) N/m."""
     p, film, surface = model.params, state.film, ws.surface
     weight = ws.edge_weight
-    rows = np.flatnonzero(weight > 0.0)
-    acc = np.zeros((film.count, 3))
-    if rows.size == 0:
-        return acc
-    thickness = ws.thickness
+    if not weight.any():
+        return np.zeros((film.count, 3))
     nb = surface.neighbors
+    omega = dilated(nb.offsets, nb.indices, weight)
+    rows = np.flatnonzero(omega > 0.0)
+    thickness = ws.thickness
     offsets, indices = rows_subset(nb.offsets, nb.indices, rows)
-    # the pair form's push of a uniform pressure P_i on i: P_i x its push at P = 1
-    push = np.zeros((film.count, 3))
-    push[rows] = pressure[rows, None] * pair_pressure_acceleration(
+    unit_push = np.zeros((film.count, 3))  # the pair form's push at P = 1 on the rows
+    unit_push[rows] = pair_pressure_acceleration(
         offsets, indices, film.positions, film.volumes, thickness, np.ones(film.count),
         film.volumes, film.positions[rows], surface.tangent1[rows], surface.tangent2[rows],
         film.volumes[rows], thickness[rows], np.ones(rows.size), p.density,
         surface.support_radius, p.kernel.code)
-    acc += edge_traction(weight, ws.inward, push, ws.surface_tension, thickness, ws.areas,
-                         p.density, conserve=not ws.wire.any())
+    acc = edge_traction(omega, unit_push, ws.inward, pressure, ws.surface_tension, thickness,
+                        ws.areas, p.density, conserve=not ws.wire.any())
     alpha = model.topology.shock_viscosity
     if alpha > 0.0:
         signal = np.sqrt(2.0 * ws.surface_tension.max() / (p.density * thickness))

@@ -17,20 +17,29 @@ edges; on a 0.2 dx jitter a few interior particles in a thousand get weights of 
 Edge tension (docs/design/topology.md): the film's tangential force is the pair form of the 2-D
 pressure P = 2 (gamma_max - gamma) + p_b (``terms.marangoni``): the real stress 2 gamma minus
 the uniform 2 gamma_max + p_b, which has no force inside a film but a wrong one on a free edge,
-where the pair form pushes outward instead of pulling in. The traction put back on edge
-particles (``edge_traction``),
+where the pair form pushes outward instead of pulling in. Let U_i be the pair form's
+acceleration of i when i and its film neighbours all have the pressure 1
+(``physics.marangoni.pair_pressure_acceleration`` on the rows near edges only, without mirror
+ghosts): 0 inside a lattice, and on a free edge the kernel's missing support, pointing out of
+the film, whose sum over a column across the edge band is one edge length per unit pressure
+whatever the band's width and the particles' sizes (the pair form's total on a region is the
+integral of the pressure over its boundary). The traction put back (``edge_traction``),
 
-    a_i = w_i (-P_i U_i + 2 gamma_i n_i / (rho h_i sqrt(A_i))),
+    a_i = omega_i (-P_i U_i + 2 gamma_i max(-U_i . n_i, 0) n_i),
 
-cancels the pair form's push of i's own pressure and pulls with the edge's tension instead.
-U_i is the pair form's acceleration of i when i and its film neighbours all have the pressure 1
-(``physics.marangoni.pair_pressure_acceleration`` on the rows of edge particles only, without
-mirror ghosts), n_i the unit first moment m_i / |m_i| (``Workspace.inward``, into the film),
-and sqrt(A_i) the edge length particle i holds, so that the pull on a particle of mass
-rho h_i A_i is 2 gamma_i sqrt(A_i). On a film without wires the total force sum_i m_i a_i is
-then removed, shared by the edge particles in proportion to w_i m_i, so that momentum is
-conserved exactly (the continuous traction integrates to zero around every closed edge); a film
-on wires passes its tension to them, and keeps the traction as it is.
+removes the pair form's push of i's own pressure and pulls with i's tension 2 gamma_i over the
+same edge length, along n_i, the unit first moment m_i / |m_i| (``Workspace.inward``, into
+the film): the stress of the edge particle becomes its physical 2 gamma_i, and the pull is
+smooth where U_i carries the disorder of a jittered film (-2 gamma_i U_i itself would be a
+tensile pair force, which clumps particles). omega_i is
+the edge weight dilated over the support (the largest w_j among i's neighbours, i included),
+so that every row of a rim the edge band spans gets its whole correction: a rim that has
+gathered liquid is 3-4 spacings wide, and with w_i alone, or with a pull 2 gamma_i sqrt(A_i)
+per particle, the pull summed to 1.2-1.4 times the physical 2 gamma per length (issue #12 item
+4, docs/design/dynamics.md). On a film without wires the total force sum_i m_i a_i is then
+removed, shared by the particles in proportion to omega_i m_i, so that momentum is conserved
+exactly (the continuous traction integrates to zero around every closed edge); a film on wires
+passes its tension to them, and keeps the traction as it is.
 
 The retracting rim is a shock (it outruns the Marangoni waves), so approaching pairs in the edge
 band feel Monaghan's artificial viscosity with signal speed sqrt(2 gamma_max / (rho h)) and
@@ -48,7 +57,8 @@ import numpy as np
 
 from lamella.backends.numba.edges import edge_moments, shock_viscosity_acceleration
 
-__all__ = ["EDGE_HIGH", "EDGE_LOW", "edge_moments", "edge_weight", "shock_viscosity_acceleration"]
+__all__ = ["EDGE_HIGH", "EDGE_LOW", "dilated", "edge_moments", "edge_traction", "edge_weight",
+           "shock_viscosity_acceleration"]
 
 EDGE_LOW = 0.04
 """|m_i| below which a particle is interior (w = 0): a lattice's interior is at 2e-4, a 0.2 dx
@@ -74,25 +84,37 @@ def rows_subset(offsets: np.ndarray, indices: np.ndarray, rows: np.ndarray
     return sub_offsets, indices[np.arange(sub_offsets[-1]) + starts]
 
 
-def edge_traction(weight: np.ndarray, inward: np.ndarray, push: np.ndarray,
+def dilated(offsets: np.ndarray, indices: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """(N,) the largest ``weight`` over each particle's CSR neighbour list and itself."""
+    if indices.size == 0:
+        return weight.copy()
+    counts = np.diff(offsets)
+    most = np.maximum.reduceat(weight[indices], np.minimum(offsets[:-1], indices.size - 1))
+    return np.maximum(np.where(counts > 0, most, 0.0), weight)
+
+
+def edge_traction(omega: np.ndarray, unit_push: np.ndarray, inward: np.ndarray,
+                  pressure: np.ndarray,
                   tension: np.ndarray, thickness: np.ndarray, areas: np.ndarray,
                   density: float, conserve: bool = True) -> np.ndarray:
     """(N, 3) accelerations of the free-edge tension, m/s^2 (see the module docstring):
-    a_i = w_i (-push_i + 2 gamma_i n_i / (rho h_i sqrt(A_i))), the edge length of particle i
-    taken as sqrt(A_i); with ``conserve``, then a_i -= w_i F / sum_k w_k m_k, F = sum_k m_k a_k
-    and m_k = rho h_k A_k, so that the total force is zero.
+    a_i = omega_i (-P_i U_i + 2 gamma_i max(-U_i . n_i, 0) n_i); with ``conserve``, then
+    a_i -= omega_i F / sum_k omega_k m_k, F = sum_k m_k a_k and m_k = rho h_k A_k, so that the
+    total force is zero.
 
-    Args: weight (N,) w, -; inward (N, 3) n, unit directions into the film; push (N, 3): P_i U_i,
-    the pair form's acceleration of i were i and its neighbours all at i's pressure P_i, m/s^2;
-    tension (N,), N/m; thickness (N,), m; areas (N,), m^2; density: rho, kg/m^3; conserve:
-    remove the total (a film held by wires passes it to them instead).
+    Args: omega (N,) the dilated edge weight, -; unit_push (N, 3) U, the pair form's
+    acceleration of i were i and its neighbours all at the pressure 1 N/m, m/s^2 per N/m;
+    inward (N, 3) n, unit directions into the film; pressure (N,) P, N/m; tension (N,), N/m;
+    thickness (N,), m; areas (N,), m^2; density: rho, kg/m^3; conserve: remove the total (a
+    film held by wires passes it to them instead).
     """
-    acc = weight[:, None] * (-push + (2.0 * tension / (density * thickness * np.sqrt(areas)))
-                             [:, None] * inward)
+    length = np.maximum(-(unit_push * inward).sum(axis=1), 0.0)
+    acc = (omega[:, None] * (-pressure[:, None] * unit_push
+                             + (2.0 * tension * length)[:, None] * inward))
     if not conserve:
         return acc
     mass = density * thickness * areas
-    carrier = weight * mass
+    carrier = omega * mass
     total = (mass[:, None] * acc).sum(axis=0)
-    acc -= weight[:, None] * (total / carrier.sum())[None, :]
+    acc -= omega[:, None] * (total / carrier.sum())[None, :]
     return acc

@@ -42,9 +42,10 @@ class TopologyParameters:
         "approaching pairs in the free-edge band (the retracting rim is a shock, PHYSICS.md "
         "3c).")
     rim_thickness_ratio: float = parameter(
-        4.0, unit="-", gt=1, description="An edge particle thicker than this x the film's "
-        "median thickness sheds its liquid as a droplet; an interior particle thicker than that "
-        "keeps it and drips the rest.")
+        4.0, unit="-", gt=1, description="An interior particle (edge weight <= 1/2) thicker "
+        "than this x the film's median thickness keeps that thickness and drips the rest as a "
+        "droplet. A free edge's rim keeps the liquid it gathers (its momentum balance is "
+        "Taylor-Culick's; docs/design/topology.md).")
     min_neighbors: int = parameter(
         3, unit="particles", ge=1, integer=True, description="A free particle with fewer film "
         "neighbours has left the film and becomes a droplet.")
