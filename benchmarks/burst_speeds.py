@@ -5,6 +5,9 @@ free-edge part of the Marangoni term), with their edge weight, neighbour count, 
 the film's 500 nm and the normal part of their velocity, all speeds over v_TC. JSON lines.
 
     python benchmarks/burst_speeds.py --step 56 --steps 3
+
+With ``--whole`` it runs the preset to its end instead and prints, per frame, the film's largest
+speed over v_TC and the film and droplet counts, and the largest speed of the run (JSON lines).
 """
 
 from __future__ import annotations
@@ -25,10 +28,29 @@ def main() -> None:
     parser.add_argument("--step", type=int, default=56)
     parser.add_argument("--steps", type=int, default=3)
     parser.add_argument("--top", type=int, default=3)
+    parser.add_argument("--whole", action="store_true",
+                        help="run the preset to its end; the largest film speed per frame")
     args = parser.parse_args()
-    sim = build_simulation(load_scene("bubble_burst"))
+    scene = load_scene("bubble_burst")
+    sim = build_simulation(scene)
     thickness0 = 5e-7  # m, the preset's film
     v_tc = math.sqrt(2 * 0.03 / (sim.params.density * thickness0))
+    if args.whole:
+        fastest = 0.0
+        for frame in range(1, scene.output.frames + 1):
+            frame_max = 0.0
+            while sim.time < frame * scene.output.frame_time * (1.0 - 1e-9):
+                sim.step()
+                frame_max = max(frame_max, float(np.linalg.norm(sim.state.velocities,
+                                                                axis=1).max()) / v_tc)
+            fastest = max(fastest, frame_max)
+            print(json.dumps({"frame": frame, "time_s": sim.time, "steps": sim.steps,
+                              "largest_film_speed_over_v_tc": round(frame_max, 3),
+                              "film_particles": sim.state.count,
+                              "droplets": sim.droplets.count}), flush=True)
+        print(json.dumps({"largest_film_speed_over_v_tc": round(fastest, 3),
+                          "events": {k: n for k, n in sim.events.items() if n}}))
+        return
     while sim.steps < args.step:
         sim.step()
     for _ in range(args.steps):

@@ -48,7 +48,7 @@ class FilmParameters:
         description="Tension of a fully compressed surface: beyond the concentration where the "
         "law reaches it the monolayer has collapsed and the tension holds (elasticity 0); "
         "0.02 is water's 0.072 less a typical collapse pressure of 0.05 N/m; 0: no floor (a "
-        "tension <= 0 or the Langmuir saturation is a defect).")
+        "tension <= 0 is a defect).")
     temperature: float = parameter(293.15, unit="K", gt=0, scene="surfactant.temperature",
                                    description="Temperature T.")
     saturation_concentration: float = parameter(

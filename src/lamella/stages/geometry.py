@@ -22,9 +22,9 @@ __all__ = ["edges", "geometry"]
 
 
 def geometry(model: Model, film: FilmState, step: int, *, strict: bool = True) -> Workspace:
-    """The workspace of ``film``. A particle without neighbours, or, without a minimum
-    tension (``FilmParameters.minimum_tension`` = 0), a concentration at the Langmuir
-    saturation or a tension <= 0 raise ``SimulationError`` for ``step``; with ``strict``
+    """The workspace of ``film``. A particle without neighbours, a concentration at the
+    Langmuir saturation (more than a full monolayer) or, without a minimum tension
+    (``FilmParameters.minimum_tension`` = 0), a tension <= 0 raise ``SimulationError`` for ``step``; with ``strict``
     False such particles are listed in ``Fields.defects`` instead, for the topology stage to
     turn into droplets (liquid that has left the film or piled up beyond what a film particle
     represents)."""
@@ -43,7 +43,7 @@ def geometry(model: Model, film: FilmState, step: int, *, strict: bool = True) -
         thickness = thickness / (1.0 - weight * (1.0 - np.clip(coverage, 0.3, 1.0)))
     areas = film.volumes / thickness
     concentration = film.surfactant_amount / areas
-    if p.equation_of_state is EquationOfState.LANGMUIR and p.minimum_tension <= 0.0:
+    if p.equation_of_state is EquationOfState.LANGMUIR:
         over = concentration >= p.saturation_concentration
         if over.any() and strict:
             i = int(np.flatnonzero(over)[0])
