@@ -393,13 +393,13 @@ def _surfactant_problems(scene: Scene) -> list[str]:
     which the surface has collapsed (``FilmParameters.minimum_tension``)."""
     s, problems = scene.surfactant, []
     rt = GAS_CONSTANT * s.temperature
-    langmuir = EquationOfState(s.equation_of_state) is EquationOfState.LANGMUIR
+    eos = EquationOfState(s.equation_of_state)
+    langmuir = eos is EquationOfState.LANGMUIR
     if langmuir:  # gamma0 + R T G ln(1 - c / G) > 0
         highest = -s.saturation_concentration * math.expm1(
             -s.tension_clean / (rt * s.saturation_concentration))
     else:
         highest = s.tension_clean / rt
-    eos = EquationOfState(s.equation_of_state)
     collapse = (collapse_concentration(eos, s.tension_clean, s.temperature,
                                        s.saturation_concentration, s.minimum_tension)
                 if s.minimum_tension < s.tension_clean else math.inf)

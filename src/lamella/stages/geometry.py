@@ -24,10 +24,10 @@ __all__ = ["edges", "geometry"]
 def geometry(model: Model, film: FilmState, step: int, *, strict: bool = True) -> Workspace:
     """The workspace of ``film``. A particle without neighbours, a concentration at the
     Langmuir saturation (more than a full monolayer) or, without a minimum tension
-    (``FilmParameters.minimum_tension`` = 0), a tension <= 0 raise ``SimulationError`` for ``step``; with ``strict``
-    False such particles are listed in ``Fields.defects`` instead, for the topology stage to
-    turn into droplets (liquid that has left the film or piled up beyond what a film particle
-    represents)."""
+    (``FilmParameters.minimum_tension`` = 0), a tension <= 0 raise ``SimulationError`` for
+    ``step``; with ``strict`` False such particles are listed in ``Fields.defects`` instead,
+    for the topology stage to turn into droplets (liquid that has left the film or piled up
+    beyond what a film particle represents)."""
     p = model.params
     surface = PointSurface(film, model.support_radius, kernel=p.kernel)
     wire = wire_mask(film)
