@@ -1,6 +1,7 @@
 """Every preset runs to twice its default length (issue #12): no blow-up, liquid volume and
-surfactant of film + droplets exact (1e-12), and the bubble at rest at its Laplace pressure
-2 <gamma kappa> (0.5 %). The same check at any length from the command line, with a JSON record:
+surfactant of film + droplets exact (1e-12), no gas held by a film with a free edge (a hole),
+and the bubble at rest at its Laplace pressure 2 <gamma kappa> (0.5 %). The same check at any
+length from the command line, with a JSON record:
 
     python tests/validation/test_presets_long.py --factor 5 --out results.json
 
@@ -26,10 +27,13 @@ def run_preset(name: str, factor: float) -> dict:
     """Run preset ``name`` for ``factor`` times its frames x frame time; the measured record."""
     scene = load_scene(name)
     sim = build_simulation(scene)
-    duration = factor * scene.output.frames * scene.output.frame_time
     before = sim.diagnostics()
     start = time.perf_counter()
-    sim.advance(duration)
+    held_open = False  # a film with a free edge (a hole) that still holds its gas, at a frame
+    for _ in range(round(factor * scene.output.frames)):
+        sim.advance(scene.output.frame_time)
+        held_open |= any(bool((sim.workspace.edge_weight[g.particles] > 0.5).any())
+                         for g in sim.gas)
     wall = time.perf_counter() - start
     after = sim.diagnostics()
     record = {"preset": name, "factor": factor, "time": sim.time, "steps": sim.steps,
@@ -39,6 +43,7 @@ def run_preset(name: str, factor: float) -> dict:
         droplet = "droplet_" + key.replace("liquid_", "")
         total0, total1 = before[key] + before[droplet], after[key] + after[droplet]
         record[f"{key}_error"] = abs(total1 - total0) / total0 if total0 else abs(total1)
+    record["gas_held_by_an_open_film"] = held_open
     if sim.gas and not sim.film_gone:
         ws, idx = sim.workspace, sim.gas[0].particles
         area = ws.areas[idx]
@@ -60,6 +65,7 @@ def test_preset_runs_to_twice_its_length(name):
              if "gas_pressure_over_laplace" in record else ""))
     assert record["liquid_volume_error"] <= 1e-12
     assert record["surfactant_amount_error"] <= 1e-12
+    assert not record["gas_held_by_an_open_film"]  # a hole (a free edge) lets the gas out
     if name == "validation_bubble_at_rest":
         assert abs(record["gas_pressure_over_laplace"] - 1.0) < 0.005
 
