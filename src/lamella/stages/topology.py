@@ -95,10 +95,9 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
             return film, ws, drops, []
     # a closed film torn open without a conversion (its particles pulled apart) has a free
     # edge: it holds no gas any more either
-    torn = [g for g in gases if (ws.edge_weight[g.particles] > 0.5).any()]
-    if torn:
-        events["gas_released"] += len(torn)
-        gases = [g for g in gases if all(g is not h for h in torn)]
+    kept = [g for g in gases if not (ws.edge_weight[g.particles] > 0.5).any()]
+    events["gas_released"] += len(gases) - len(kept)
+    gases = kept
     f = ws
     free = ~wire_mask(film)
     nb = f.surface.neighbors  # a rim (an edge particle in the support) keeps its liquid
