@@ -362,8 +362,13 @@ class Simulation:
         return dt
 
     def advance(self, duration: float, between_steps: Callable[[], None] | None = None) -> int:
-        """Advance by ``duration`` s in stable steps, the last one shortened so that the time
-        lands exactly on the current time + ``duration``; returns the number of steps.
+        """Advance by ``duration`` s in stable steps of equal length: each step splits what is
+        left of ``duration`` into the fewest steps no longer than the stable one, so that the
+        time lands exactly on the current time + ``duration``; returns the number of steps.
+        Equal steps matter: a leapfrog whose step alternates between a full and a cut one (a
+        frame's last step shortened to land on the frame's time) is not stable up to the
+        Courant bound, and ``validation_flexural_wave`` run frame by frame (6 steps of 0.1 ms
+        frames at Courant 0.8) blew up after 10 ms that way (``docs/design/dynamics.md``).
         ``between_steps`` is called after every step but the last (the runner checks for
         interrupts there)."""
         if not (isinstance(duration, numbers.Real) and math.isfinite(duration)
@@ -374,13 +379,12 @@ class Simulation:
         while self.time < target:
             stable, bound = self.stable_dt()
             remaining = target - self.time
-            if remaining <= stable * (1.0 + 1e-9):
+            count = max(1, math.ceil(remaining / (stable * (1.0 + 1e-9))))
+            if count == 1:
                 self._step(remaining, "frame end")
                 self._state.clock.time = target
-            elif remaining > 2.0 * stable:
-                self._step(stable, bound)
-            else:  # split the last two steps evenly rather than leave a sliver
-                self._step(0.5 * remaining, bound)
+            else:
+                self._step(remaining / count, bound)
             taken += 1
             if between_steps is not None and self.time < target:
                 between_steps()

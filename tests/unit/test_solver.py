@@ -149,6 +149,21 @@ def test_advance_lands_exactly_in_stable_steps():
     assert diag["dt"] > 0.0 and diag["time"] == sim.time and diag["steps"] == sim.steps
 
 
+def test_advance_takes_equal_steps():
+    """A frame of 5.5 stable steps is 6 equal steps, not 4 full ones and 2 cut ones: a
+    leapfrog whose step alternates between full and cut is not stable up to its Courant bound
+    (``validation_flexural_wave`` run frame by frame blew up that way)."""
+    recorder = _StepRecorder()
+    sim = recorder.sim = Simulation(_square(), boundaries=Boundaries(forces=(recorder,)))
+    stable, _ = sim.stable_dt()
+    assert sim.advance(5.5 * stable) == 6
+    taken = [dt for dt, _ in recorder.records()]
+    print(f"\nsteps / stable dt: {[round(dt / stable, 6) for dt in taken]} (expected 6 x "
+          f"{5.5 / 6:.6f})")
+    assert all(dt == pytest.approx(5.5 * stable / 6, rel=1e-9) for dt in taken)
+    assert sim.time == 5.5 * stable
+
+
 def test_advance_shorter_than_one_step():
     sim = Simulation(_square())
     stable, _ = sim.stable_dt()

@@ -48,3 +48,35 @@ def test_flexural_wave_speed_on_a_square_film():
     assert len(crossings) >= 4
     assert abs(speed / expected - 1) < 0.05
     assert amplitude_kept > 0.8
+
+
+def test_flexural_preset_run_frame_by_frame_for_five_times_its_length():
+    """``validation_flexural_wave`` as ``lamella run`` runs it, frame by frame (0.1 ms frames,
+    about 5.5 stable steps each), for 5 x its 40 frames: the mode keeps its amplitude and no
+    particle outruns the mode's peak speed omega A. A frame's last step cut short to land on
+    the frame's time made the leapfrog unstable: 4 m/s at 16 ms (issue #12)."""
+    from lamella.scene import load_scene
+    from lamella.scene.builders import build_simulation
+
+    scene = load_scene("validation_flexural_wave")
+    sim = build_simulation(scene)
+    side = scene.geometry.side
+    x, y = sim.state.positions[:, 0], sim.state.positions[:, 1]
+    shape = np.cos(np.pi * x / side) * np.cos(np.pi * y / side)
+    amplitude0 = float(np.sum(sim.state.positions[:, 2] * shape) / np.sum(shape * shape))
+    tension = float(np.mean(sim.workspace.surface_tension))  # N/m
+    thickness = float(np.median(sim.state.thickness))  # m
+    omega = np.sqrt(2.0 * tension / (sim.params.density * thickness)) * np.pi * np.sqrt(2.0) / side
+    peak, top_speed, frames = 0.0, 0.0, 5 * scene.output.frames
+    for _ in range(frames):
+        sim.advance(scene.output.frame_time)
+        assert sim.state.count == shape.size, f"the film tore at {sim.time * 1e3:.2f} ms"
+        z = sim.state.positions[:, 2]
+        peak = max(peak, abs(float(np.sum(z * shape) / np.sum(shape * shape))))
+        top_speed = max(top_speed, float(np.sqrt((sim.state.velocities**2).sum(axis=1)).max()))
+    print(f"\n{frames} frames to {sim.time * 1e3:.1f} ms ({sim.steps} steps): largest mode "
+          f"amplitude / initial {peak / amplitude0:.4f} (band 1.05), largest speed / omega A "
+          f"{top_speed / (omega * amplitude0):.3f} (band 1.5)")
+    assert sim.time == pytest.approx(frames * scene.output.frame_time, rel=1e-12)
+    assert peak <= 1.05 * amplitude0
+    assert top_speed <= 1.5 * omega * amplitude0
