@@ -23,7 +23,8 @@ def write_report(name: str, out: Path | None, **sections: object) -> dict:
     """The report: benchmark name, the command that reproduces it, date, machine, sections."""
     report = {
         "benchmark": name,
-        "command": f"python benchmarks/{name}.py --out benchmarks/results/{name}.json",
+        "command": " ".join(["python", f"benchmarks/{name}.py", *sys.argv[1:]]) if out else
+                   f"python benchmarks/{name}.py --out benchmarks/results/{name}.json",
         "date": time.strftime("%Y-%m-%d"),
         "machine": {"platform": platform.platform(), "processor": platform.processor(),
                     "cpus": os.cpu_count(), "python": platform.python_version()},

@@ -36,14 +36,17 @@ def bubble(count: int):
     return with_concentration(sample.sphere(radius, spacing, 5e-7, seed=0, jitter=0.1), GAMMA0)
 
 
-def measure(count: int, steps: int) -> dict:
+def measure(count: int, steps: int, skin: float | None = None) -> dict:
     from lamella.backends.numba.threads import thread_count
     from lamella.params import FilmParameters
     from lamella.solver import STAGES, Simulation
 
     sim = Simulation(bubble(count), FilmParameters(), enclosed="all")
+    if skin is not None:
+        sim.neighbor_cache.skin = skin
     for _ in range(2):
         sim.step()
+    searches = sim.neighbor_cache.searches
     names = [stage.__name__ for stage in STAGES]
     walls, stages = [], {name: [] for name in names}
     for _ in range(steps):
@@ -61,7 +64,10 @@ def measure(count: int, steps: int) -> dict:
         "threads": thread_count(),
         "steps_timed": steps,
         "us_per_particle_step": us,
+        "us_per_particle_step_mean": statistics.mean(walls) / n * 1e6,
         "s_per_step": statistics.median(walls),
+        "neighbor_skin": sim.neighbor_cache.skin,
+        "neighbor_searches_in_timed_steps": sim.neighbor_cache.searches - searches,
         "us_per_particle_step_by_stage": {
             name: statistics.median(v) / n * 1e6 for name, v in stages.items()},
         "dt_s": sim.dt,
@@ -116,21 +122,29 @@ def main() -> int:
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
     parser.add_argument("--steps", type=int, default=5)
     parser.add_argument("--scene-steps", type=int, default=100)
+    parser.add_argument("--skins", type=float, nargs="+",
+                        help="neighbour-list skins to compare (fractions of the support "
+                             "radius; 0: a fresh search every step); default: the solver's")
     parser.add_argument("--one", type=int, help=argparse.SUPPRESS)  # child process: one size
+    parser.add_argument("--skin", type=float, help=argparse.SUPPRESS)  # child process
     args = parser.parse_args()
     if args.one:
-        print(json.dumps(measure(args.one, args.steps)))
+        print(json.dumps(measure(args.one, args.steps, args.skin)))
         return 0
     results = []
     for count in args.sizes:
-        result = run_child(__file__, count, "--steps", str(args.steps))
-        results.append(result)
-        stages = ", ".join(f"{k} {v:.2f}" for k, v in
-                           result["us_per_particle_step_by_stage"].items())
-        print(f"N={result['particles']}: {result['us_per_particle_step']:.2f} us/particle/step "
-              f"({result['s_per_step']:.3f} s/step; {stages}); "
-              f"{result['neighbors_per_particle']:.1f} neighbours; peak "
-              f"{result['peak_rss_mib']:.0f} MiB", flush=True)
+        for skin in args.skins or [None]:
+            extra = () if skin is None else ("--skin", str(skin))
+            result = run_child(__file__, count, "--steps", str(args.steps), *extra)
+            results.append(result)
+            stages = ", ".join(f"{k} {v:.2f}" for k, v in
+                               result["us_per_particle_step_by_stage"].items())
+            print(f"N={result['particles']}, skin {result['neighbor_skin']}: "
+                  f"{result['us_per_particle_step']:.2f} us/particle/step (mean "
+                  f"{result['us_per_particle_step_mean']:.2f}; {result['s_per_step']:.3f} "
+                  f"s/step; {stages}); {result['neighbor_searches_in_timed_steps']} searches; "
+                  f"{result['neighbors_per_particle']:.1f} neighbours; peak "
+                  f"{result['peak_rss_mib']:.0f} MiB", flush=True)
     scenes = validation_scenes(args.scene_steps)
     for row in scenes:
         print(f"{row['scene']}: N={row['particles']}, dt {row['dt_s']:.3g} s ({row['dt_bound']}),"

@@ -6,7 +6,9 @@ around its own, and skips those whose box lies farther than the radius. Only occ
 an open-addressing hash table of 2^k >= 2 N slots maps cell coordinates to cells, so memory stays
 O(N) however far apart the points are. Lists include the query point itself
 (distance 0) when it belongs to the searched set: the self term is part of SPH sums like the
-thickness; operators skip j = i themselves.
+thickness; operators skip j = i themselves. Rows are in index order, so a list does not depend
+on the grid that found it: ``NeighborCache`` (a Verlet list with a skin, reused across steps)
+gives the very lists a fresh search gives.
 
 Units: positions and radii in m. The Numba kernels (the counting sort, the queries, the
 tangential filter) live in ``lamella.backends.numba.neighbors``; this module validates and wraps.
@@ -24,11 +26,17 @@ from lamella.backends.numba.neighbors import (
     query_points,
     query_self,
     sort_into_cells,
+    subset_csr,
     tangential_filter_csr,
+    within_radius_csr,
 )
 
-__all__ = ["CellGrid", "NeighborList", "build_grid", "query_radius", "radius_neighbors",
-           "self_neighbors", "tangential_filter"]
+__all__ = ["DEFAULT_SKIN", "CellGrid", "NeighborCache", "NeighborList", "build_grid",
+           "query_radius", "radius_neighbors", "self_neighbors", "tangential_filter"]
+
+DEFAULT_SKIN = 0.2
+"""``NeighborCache``'s skin, a fraction of the search radius (measured in
+``docs/design/architecture.md``, Neighbour lists)."""
 
 _MAX_CELLS_PER_AXIS = 1e15  # beyond this, float64 cell coordinates lose integer precision
 
@@ -115,6 +123,83 @@ def self_neighbors(grid: CellGrid, radius: float | None = None) -> NeighborList:
                                    grid.table_keys, grid.table_cell, grid.cell_keys,
                                    grid.cell_start, grid.sorted_positions, grid.order)
     return NeighborList(offsets, indices)
+
+
+class NeighborCache:
+    """Self-neighbour lists reused across steps: a Verlet list with a skin.
+
+    The candidates are searched once within (1 + ``skin``) x the radius; each call filters them
+    to the radius at the current positions. Until some particle has moved more than half the
+    skin (skin x radius / 2, m) since the search, every pair now within the radius was within
+    radius + skin then, so the filtered lists are exactly a fresh search's (rows in index order,
+    distances computed alike). Particles are known by their ``ids``: when some have gone (a
+    conversion to droplets) the candidates of the others are kept, renumbered; a particle that
+    was not there at the search (an inserted one), a particle moved too far or another radius
+    make a new search. ``searches``, ``subsets`` and ``reuses`` count the three cases.
+
+    Args:
+        skin: the skin as a fraction of the radius, >= 0 (0: search at every call).
+    """
+
+    def __init__(self, skin: float = DEFAULT_SKIN) -> None:
+        if not (np.isfinite(skin) and skin >= 0.0):
+            raise ValueError(f"skin: {skin!r}; allowed: a finite fraction of the radius >= 0")
+        self.skin = float(skin)
+        self.searches = self.subsets = self.reuses = 0
+        self._radius = 0.0
+        self._ids = np.zeros(0, dtype=np.int64)
+        self._reference = np.zeros((0, 3))
+        self._candidates: NeighborList | None = None
+
+    def neighbors(self, points: np.ndarray, ids: np.ndarray, radius: float) -> NeighborList:
+        """The neighbours within ``radius`` (m) of every point among ``points`` (N, 3), m (each
+        its own neighbour), as ``self_neighbors(build_grid(points, radius))`` gives them;
+        ``ids`` (N,) name the points (an id is one particle)."""
+        points = as_array("points", points, ndim=2, width=3)
+        ids = np.asarray(ids, dtype=np.int64)
+        radius = positive("radius", radius, "m")
+        if self.skin > 0.0 and self._candidates is not None and radius == self._radius:
+            origin = self._origin(ids)
+            if origin is not None and self._moved(points, origin) <= \
+                    0.5 * self.skin * radius * (1.0 - 1e-9):  # a margin of 1e-9 for rounding
+                if origin.size != self._ids.size or (origin != np.arange(origin.size)).any():
+                    renumber = np.full(self._ids.size, -1, dtype=np.int64)
+                    renumber[origin] = np.arange(origin.size)
+                    offsets, indices = subset_csr(self._candidates.offsets,
+                                                  self._candidates.indices, origin, renumber)
+                    self._candidates = NeighborList(offsets, indices)
+                    self._reference = self._reference[origin]
+                    self._ids = ids.copy()
+                    self.subsets += 1
+                else:
+                    self.reuses += 1
+                offsets, indices = within_radius_csr(self._candidates.offsets,
+                                                     self._candidates.indices, points, radius)
+                return NeighborList(offsets, indices)
+        self.searches += 1
+        if self.skin == 0.0:
+            return self_neighbors(build_grid(points, radius))
+        self._candidates = self_neighbors(build_grid(points, radius * (1.0 + self.skin)))
+        self._radius, self._ids, self._reference = radius, ids.copy(), points.copy()
+        offsets, indices = within_radius_csr(self._candidates.offsets, self._candidates.indices,
+                                             points, radius)
+        return NeighborList(offsets, indices)
+
+    def _origin(self, ids: np.ndarray) -> np.ndarray | None:
+        """For each of ``ids``, its index among the searched particles; None if one is new."""
+        if ids.shape == self._ids.shape and np.array_equal(ids, self._ids):
+            return np.arange(ids.size)
+        if ids.size > self._ids.size:
+            return None
+        order = np.argsort(self._ids, kind="stable")
+        at = np.minimum(np.searchsorted(self._ids, ids, sorter=order), self._ids.size - 1)
+        origin = order[at]
+        return origin if np.array_equal(self._ids[origin], ids) else None
+
+    def _moved(self, points: np.ndarray, origin: np.ndarray) -> float:
+        """The largest distance of a point from where it was at the search, m."""
+        moved2 = ((points - self._reference[origin]) ** 2).sum(axis=1)
+        return float(np.sqrt(np.max(moved2, initial=0.0)))
 
 
 def _check_radius(grid: CellGrid, radius: float | None) -> float:

@@ -38,6 +38,7 @@ from lamella._validate import seed as as_seed
 from lamella.droplets import DropletState, coalesce
 from lamella.errors import SimulationError
 from lamella.model import Boundaries, Model, Wire
+from lamella.neighbors import NeighborCache
 from lamella.params import FilmParameters
 from lamella.physics import gas as gas_model
 from lamella.physics.surfactant import free_energy
@@ -128,8 +129,11 @@ class Simulation:
                adiabatic_index: float, gas_reference, seed: int) -> None:
         seed = as_seed(seed)
         film = state.copy()
+        self.neighbor_cache = NeighborCache()
+        """The neighbour search kept across steps (a Verlet list with a skin: the same lists as
+        a fresh search; ``searches`` and ``reuses`` count how often each happened)."""
         try:
-            ws = geometry(model, film, 0)
+            ws = geometry(model, film, 0, neighbor_cache=self.neighbor_cache)
         except SimulationError as exc:
             field = "positions" if exc.quantity == "neighbour count" else "surfactant_amount"
             raise ValueError(f"{field}: particle {exc.particle}: its {exc.quantity} "
@@ -171,7 +175,8 @@ class Simulation:
             raise ValueError(f"state: {problem}")
         if workspace is None:
             workspace = geometry(self.model, film, state.clock.steps,
-                                 strict=not self.model.topology.enabled)
+                                 strict=not self.model.topology.enabled,
+                                 neighbor_cache=self.neighbor_cache)
             if state.fields is not None:
                 workspace = Workspace.of(workspace.surface, state.fields, workspace.wire)
         state.fields = workspace.fields
@@ -322,13 +327,15 @@ class Simulation:
             integrate, model, state, ws, tangential, normal, kick_dt, dt, step)
         film = run(transport, model, state, ws, positions, velocities, dt, step)
         enabled = model.topology.enabled
-        ws_next = run(geometry, model, film, step, strict=not enabled)
+        cache = self.neighbor_cache
+        ws_next = run(geometry, model, film, step, strict=not enabled, neighbor_cache=cache)
         film.thickness = match_volume(film.thickness, ws_next.thickness, film.volumes)
         events = dict.fromkeys(TOPOLOGY_EVENTS, 0)
         drops = move_droplets(model, state.droplets, state.clock.time, dt)
         if enabled:
             film, ws_next, drops, gases = run(change_topology, model, film, ws_next, drops,
-                                              gases, step, state.clock.time, new_time, events)
+                                              gases, step, state.clock.time, new_time, events,
+                                              neighbor_cache=cache)
         free = ws.free
         counts = dict(state.events)
         for name, count in events.items():

@@ -14,6 +14,7 @@ from lamella._validate import as_array, parse_enum, positive, require_finite
 from lamella.boundary import mirror_ghosts
 from lamella.kernels import KernelKind
 from lamella.neighbors import (
+    NeighborCache,
     NeighborList,
     build_grid,
     query_radius,
@@ -61,6 +62,8 @@ class PointSurface:
         kernel: ``"wendland_c2"`` (default) or ``"cubic_spline"``.
         max_normal_angle: the largest angle between neighbours' normals, rad (default 60 deg).
         rim_compensation: add the mirror ghosts of the state's rims to the thickness sum.
+        neighbor_cache: a ``NeighborCache`` to take the neighbour search from (the solver keeps
+            one across steps); the lists are the same as without it.
     """
 
     def __init__(
@@ -71,6 +74,7 @@ class PointSurface:
         kernel: KernelKind | str = KernelKind.WENDLAND_C2,
         max_normal_angle: float = DEFAULT_MAX_NORMAL_ANGLE,
         rim_compensation: bool = True,
+        neighbor_cache: NeighborCache | None = None,
     ) -> None:
         if not isinstance(state, FilmState):
             raise ValueError(f"state: {type(state).__name__}; allowed: a lamella.FilmState")
@@ -83,8 +87,12 @@ class PointSurface:
             raise ValueError(f"max_normal_angle: {max_normal_angle!r} rad; allowed: (0, pi]")
         self.max_normal_angle = float(max_normal_angle)
         self.rim_compensation = bool(rim_compensation)
-        self._grid = build_grid(state.positions, self.support_radius)
-        self.candidates: NeighborList = self_neighbors(self._grid)
+        if neighbor_cache is None:
+            self.candidates: NeighborList = self_neighbors(
+                build_grid(state.positions, self.support_radius))
+        else:
+            self.candidates = neighbor_cache.neighbors(state.positions, state.ids,
+                                                       self.support_radius)
         self.normals, self.tangent1, self.tangent2, degenerate = geometry.pca_frames(
             self.candidates.offsets, self.candidates.indices, state.positions, state.normals,
             state.tangent1, self.support_radius, math.cos(self.max_normal_angle),

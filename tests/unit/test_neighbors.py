@@ -134,3 +134,69 @@ def test_tangential_filter_bad_angle():
     nbrs = radius_neighbors(points, 0.5)
     with pytest.raises(ValueError, match="max_normal_angle"):
         tangential_filter(nbrs, points, np.tile([0, 0, 1.0], (5, 1)), 0.5, 0.0)
+
+
+def test_rows_are_in_index_order():
+    points, radius = CASES["random cube"]
+    found = radius_neighbors(points, radius)
+    assert all((np.diff(found.row(i)) > 0).all() for i in range(len(found)))
+
+
+def _fresh(points, radius):
+    from lamella.neighbors import self_neighbors
+
+    return self_neighbors(build_grid(points, radius))
+
+
+def _assert_identical(a, b):
+    assert np.array_equal(a.offsets, b.offsets) and np.array_equal(a.indices, b.indices)
+
+
+def test_neighbor_cache_gives_a_fresh_search_lists():
+    """Reused while no point has moved half the skin, renumbered when points are removed,
+    searched anew when one moved farther or a new one came: the lists are a fresh search's,
+    array for array."""
+    from lamella.neighbors import NeighborCache
+
+    rng = np.random.default_rng(3)
+    points, radius = RNG.random((3000, 3)), 0.07
+    ids = np.arange(points.shape[0]) + 10
+    cache = NeighborCache(skin=0.2)
+    _assert_identical(cache.neighbors(points, ids, radius), _fresh(points, radius))
+    for _ in range(3):  # moves of up to 0.09 radius: within half the skin (0.1 radius)
+        moved = points + rng.uniform(-1, 1, points.shape) * 0.09 * radius / np.sqrt(3)
+        _assert_identical(cache.neighbors(moved, ids, radius), _fresh(moved, radius))
+    assert (cache.searches, cache.subsets, cache.reuses) == (1, 0, 3)
+    keep = rng.random(points.shape[0]) > 0.3  # a conversion removes some particles
+    _assert_identical(cache.neighbors(moved[keep], ids[keep], radius),
+                      _fresh(moved[keep], radius))
+    assert (cache.searches, cache.subsets) == (1, 1)
+    added = np.vstack([moved[keep], [[0.5, 0.5, 0.5]]])  # an inserted particle
+    added_ids = np.append(ids[keep], ids.max() + 1)
+    _assert_identical(cache.neighbors(added, added_ids, radius), _fresh(added, radius))
+    assert cache.searches == 2
+    far = added.copy()
+    far[0] += 0.11 * radius  # beyond half the skin
+    _assert_identical(cache.neighbors(far, added_ids, radius), _fresh(far, radius))
+    assert cache.searches == 3
+
+
+def test_neighbor_cache_searches_again_before_a_pair_can_be_missed():
+    """Two points 1.25 radius apart, each moving 0.14 radius towards the other (more than half
+    of a 0.2 skin): they end up 0.97 radius apart and must be neighbours."""
+    from lamella.neighbors import NeighborCache
+
+    radius = 1.0
+    start = np.array([[0.0, 0.0, 0.0], [1.25, 0.0, 0.0], [5.0, 5.0, 5.0]])
+    cache = NeighborCache(skin=0.2)
+    assert cache.neighbors(start, np.arange(3), radius).row(0).tolist() == [0]
+    end = start + np.array([[0.14, 0, 0], [-0.14, 0, 0], [0, 0, 0]])
+    assert cache.neighbors(end, np.arange(3), radius).row(0).tolist() == [0, 1]
+    assert cache.searches == 2
+
+
+def test_neighbor_cache_bad_skin():
+    from lamella.neighbors import NeighborCache
+
+    with pytest.raises(ValueError, match=r"^skin:"):
+        NeighborCache(skin=-0.1)

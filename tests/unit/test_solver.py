@@ -419,3 +419,28 @@ def test_relax_bad_duration(duration):
     with pytest.raises(ValueError, match=r"^duration:"):
         sim.relax(duration, 1e-3)
     assert sim.steps == 1 and sim.time == DT  # an invalid call changes nothing
+
+
+def test_neighbor_cache_changes_no_bit_of_a_run():
+    """A burst (ruptures and conversions every step) run with the neighbour cache and with a
+    fresh search every step: the same positions and velocities, bit for bit."""
+    from lamella.scene import load_scene
+    from lamella.scene.builders import build_simulation
+
+    runs = []
+    for skin in (0.2, 0.0):
+        scene = load_scene("bubble_burst")
+        sim = build_simulation(scene)
+        sim.neighbor_cache.skin = skin
+        for _ in range(6):
+            sim.advance(scene.output.frame_time)
+        runs.append(sim)
+    cached, fresh = runs
+    print(f"\n{cached.steps} steps: cache searches {cached.neighbor_cache.searches}, subsets "
+          f"{cached.neighbor_cache.subsets}, reuses {cached.neighbor_cache.reuses}; fresh "
+          f"searches {fresh.neighbor_cache.searches}; droplets {cached.droplets.count}")
+    assert cached.droplets.count > 0 and cached.neighbor_cache.subsets > 0
+    assert cached.neighbor_cache.searches < fresh.neighbor_cache.searches
+    for a, b in ((cached.state, fresh.state), (cached.droplets, fresh.droplets)):
+        assert np.array_equal(a.positions, b.positions)
+        assert np.array_equal(a.velocities, b.velocities)

@@ -12,6 +12,7 @@ import numpy as np
 
 from lamella.errors import SimulationError
 from lamella.model import Model, wire_mask
+from lamella.neighbors import NeighborCache
 from lamella.physics.surfactant import EquationOfState, surface_tension
 from lamella.state import FilmState
 from lamella.surface import PointSurface
@@ -21,15 +22,18 @@ from lamella.workspace import Fields, Workspace
 __all__ = ["edges", "geometry"]
 
 
-def geometry(model: Model, film: FilmState, step: int, *, strict: bool = True) -> Workspace:
-    """The workspace of ``film``. A particle without neighbours, a concentration at the
+def geometry(model: Model, film: FilmState, step: int, *, strict: bool = True,
+             neighbor_cache: NeighborCache | None = None) -> Workspace:
+    """The workspace of ``film`` (its neighbour search from ``neighbor_cache`` if given: the
+    same lists, found faster). A particle without neighbours, a concentration at the
     Langmuir saturation (more than a full monolayer) or, without a minimum tension
     (``FilmParameters.minimum_tension`` = 0), a tension <= 0 raise ``SimulationError`` for
     ``step``; with ``strict`` False such particles are listed in ``Fields.defects`` instead,
     for the topology stage to turn into droplets (liquid that has left the film or piled up
     beyond what a film particle represents)."""
     p = model.params
-    surface = PointSurface(film, model.support_radius, kernel=p.kernel)
+    surface = PointSurface(film, model.support_radius, kernel=p.kernel,
+                           neighbor_cache=neighbor_cache)
     wire = wire_mask(film)
     defects = np.zeros(film.count, dtype=bool)
     lonely = surface.neighbor_counts <= 1

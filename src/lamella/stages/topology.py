@@ -11,6 +11,7 @@ import numpy as np
 from lamella.droplets import DropletState, coalesce, drag_factor
 from lamella.errors import SimulationError
 from lamella.model import Model, wire_mask
+from lamella.neighbors import NeighborCache
 from lamella.physics.gas import EnclosedGas
 from lamella.physics.thickness import match_volume
 from lamella.stages.geometry import geometry
@@ -46,11 +47,11 @@ def move_droplets(model: Model, drops: DropletState, time: float, dt: float) -> 
 
 def change_topology(model: Model, film: FilmState, ws: Workspace, drops: DropletState,
                     gases: list[EnclosedGas], step: int, time: float, new_time: float,
-                    events: dict[str, int]
+                    events: dict[str, int], neighbor_cache: NeighborCache | None = None
                     ) -> tuple[FilmState, Workspace, DropletState, list[EnclosedGas]]:
     """The film, its workspace, the droplets and the gases after the topology changes of the
     step from ``time`` to ``new_time`` (s). Counts go into ``events``; ``events["film_gone"]``
-    is set when no film is left."""
+    is set when no film is left. ``neighbor_cache``: as for ``stages.geometry.geometry``."""
     t, spacing = model.topology, model.spacing
     # a scene rupture acts in the step whose interval [t, t + dt) holds its time
     due = [e for e in model.ruptures if time <= e.time < new_time]
@@ -90,7 +91,7 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
         film, drops, origin = to_droplets(film, drops, convert)
         nearest = None  # of the particles before the conversion
         gases = remap_gases(kept, origin, convert.size, events)
-        ws = geometry(model, film, step, strict=False)
+        ws = geometry(model, film, step, strict=False, neighbor_cache=neighbor_cache)
         if events.get("film_gone"):
             return film, ws, drops, []
     # a closed film torn open without a conversion (its particles pulled apart) has a free
@@ -108,7 +109,7 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
         if heavy.any():
             film, drops = drip(film, drops, f.thickness, np.full(film.count, limit), heavy)
             events["drips"] += int(heavy.sum())
-            ws = geometry(model, film, step, strict=False)
+            ws = geometry(model, film, step, strict=False, neighbor_cache=neighbor_cache)
             f = ws
     interior = (f.edge_weight == 0.0) & ~wire_mask(film)
     film, drops, captured = capture_droplets(film, drops, interior, spacing, t.droplet_capture)
@@ -137,7 +138,7 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
             gases = remap_gases(gases, origin, film.count, events)
             film = result.state
     if captured or events["inserted"] or events["merged"]:
-        ws = geometry(model, film, step, strict=False)
+        ws = geometry(model, film, step, strict=False, neighbor_cache=neighbor_cache)
     film.thickness = match_volume(film.thickness, ws.thickness, film.volumes)
     return film, ws, drops, gases
 

@@ -13,7 +13,7 @@ from numba import njit, prange
 from lamella.backends.numba.pairs import projected_distance2
 
 __all__ = ["cell_coordinates", "query_points", "query_self", "sort_into_cells",
-           "tangential_filter_csr"]
+           "subset_csr", "tangential_filter_csr", "within_radius_csr"]
 
 
 @njit(cache=True, inline="always")
@@ -149,12 +149,58 @@ def query_self(radius, origin, cell_size, mask, table_keys, table_cell, cell_key
                 fz = q[2] - origin[2] - cz * cell_size
                 i = order[k]
                 if write:
+                    row = indices[offsets[i]:offsets[i + 1]]
                     _scan(q, fx, fy, fz, cells, cell_size, r2, cell_start, sorted_positions,
-                          order, indices[offsets[i]:offsets[i + 1]], True)
+                          order, row, True)
+                    _sort_row(row)
                 else:
                     counts[i + 1] = _scan(q, fx, fy, fz, cells, cell_size, r2, cell_start,
                                           sorted_positions, order, dummy, False)
     return offsets, indices
+
+
+@njit(cache=True, inline="always")
+def _sort_row(row: np.ndarray) -> None:
+    """Insertion sort of one neighbour row (a few dozen indices) in place: rows in index order
+    do not depend on the grid the search used."""
+    for a in range(1, row.shape[0]):
+        value = row[a]
+        b = a - 1
+        while b >= 0 and row[b] > value:
+            row[b + 1] = row[b]
+            b -= 1
+        row[b + 1] = value
+
+
+@njit(cache=True, parallel=True)
+def within_radius_csr(offsets: np.ndarray, indices: np.ndarray, positions: np.ndarray,
+                      radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """CSR lists (offsets, indices) of the candidates j with |x_j - x_i| <= ``radius`` (m), in
+    the candidates' order; the distance is computed as ``query_self`` computes it."""
+    n = offsets.shape[0] - 1
+    r2 = radius * radius
+    counts = np.zeros(n + 1, dtype=np.int64)
+    for write in (False, True):
+        if write:
+            new_offsets = np.cumsum(counts)
+            new_indices = np.empty(new_offsets[n], dtype=np.int32)
+        else:
+            new_offsets = counts
+            new_indices = np.empty(0, dtype=np.int32)
+        for i in prange(n):
+            c = new_offsets[i] if write else 0
+            for k in range(offsets[i], offsets[i + 1]):
+                j = indices[k]
+                ex = positions[j, 0] - positions[i, 0]
+                ey = positions[j, 1] - positions[i, 1]
+                ez = positions[j, 2] - positions[i, 2]
+                if ex * ex + ey * ey + ez * ez <= r2:
+                    if write:
+                        new_indices[c] = j
+                    c += 1
+            if not write:
+                counts[i + 1] = c
+    return new_offsets, new_indices
 
 
 @njit(cache=True, parallel=True)
@@ -228,4 +274,30 @@ def tangential_filter_csr(offsets: np.ndarray, indices: np.ndarray, positions: n
             if _keep(i, j, positions, normals, r2, cos_max):
                 new_indices[c] = j
                 c += 1
+    return new_offsets, new_indices
+
+
+@njit(cache=True, parallel=True)
+def subset_csr(offsets: np.ndarray, indices: np.ndarray, origin: np.ndarray,
+               renumber: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The CSR lists of a subset of the points: new point k is old point ``origin[k]``, old
+    point j is new point ``renumber[j]`` (-1: gone); rows in (new) index order."""
+    n = origin.shape[0]
+    counts = np.zeros(n + 1, dtype=np.int64)
+    for k in prange(n):
+        c = 0
+        for q in range(offsets[origin[k]], offsets[origin[k] + 1]):
+            if renumber[indices[q]] >= 0:
+                c += 1
+        counts[k + 1] = c
+    new_offsets = np.cumsum(counts)
+    new_indices = np.empty(new_offsets[n], dtype=np.int32)
+    for k in prange(n):
+        c = new_offsets[k]
+        for q in range(offsets[origin[k]], offsets[origin[k] + 1]):
+            j = renumber[indices[q]]
+            if j >= 0:
+                new_indices[c] = j
+                c += 1
+        _sort_row(new_indices[new_offsets[k]:new_offsets[k + 1]])
     return new_offsets, new_indices
