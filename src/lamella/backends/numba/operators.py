@@ -51,6 +51,13 @@ def _renormalisation(i, offsets, indices, positions, tangent1, tangent2, areas,
         m00 += af * u * u
         m01 += af * u * v
         m11 += af * v * v
+    return _inverse(m00, m01, m11)
+
+
+@njit(cache=True, inline="always")
+def _inverse(m00, m01, m11):
+    """The inverse of the symmetric [[m00, m01], [m01, m11]] as (l00, l01, l10, l11), and
+    whether it exists (the identity where it is near singular)."""
     det = m00 * m11 - m01 * m01
     trace = m00 + m11
     if not det > _SINGULAR * trace * trace:
@@ -111,6 +118,7 @@ def divergence(form, offsets, indices, positions, tangent1, tangent2, areas, sup
     out = np.zeros(n)
     for i in prange(n):
         d00 = d01 = d10 = d11 = 0.0  # sum_j A_j grad_w_ij (x) u_ij~
+        m00 = m01 = m11 = 0.0  # sum_j A_j grad_w_ij (x) x_ij~ (``_renormalisation``'s)
         for k in range(offsets[i], offsets[i + 1]):
             j = indices[k]
             if j == i:
@@ -126,9 +134,11 @@ def divergence(form, offsets, indices, positions, tangent1, tangent2, areas, sup
             d01 += af * u * du2
             d10 += af * v * du1
             d11 += af * v * du2
+            m00 += af * u * u
+            m01 += af * u * v
+            m11 += af * v * v
         if form == CORRECTED:
-            l00, l01, l10, l11, _ = _renormalisation(i, offsets, indices, positions, tangent1,
-                                                     tangent2, areas, support_radius, kind)
+            l00, l01, l10, l11, _ = _inverse(m00, m01, m11)
             out[i] = l00 * d00 + l01 * d10 + l10 * d01 + l11 * d11
         else:
             out[i] = d00 + d11
@@ -289,6 +299,9 @@ def central_exchange(offsets, indices, positions, weights_ij, areas, weights, li
     n = values.shape[0]
     out = np.zeros((n, 3))
     for i in prange(n):
+        area_i, weight_i, limit_i = areas[i], weights[i], limits[i]
+        vx, vy, vz = values[i, 0], values[i, 1], values[i, 2]
+        sx = sy = sz = 0.0  # in registers: the sums, not out[i], are updated per pair
         for k in range(offsets[i], offsets[i + 1]):
             j = indices[k]
             if j == i:
@@ -297,11 +310,14 @@ def central_exchange(offsets, indices, positions, weights_ij, areas, weights, li
             r2 = ex * ex + ey * ey + ez * ez
             if r2 <= 0.0:
                 continue
-            w = (areas[i] * areas[j] * 0.5 * (weights[i] + weights[j]) * weights_ij[k]
-                 * min(limits[i], limits[j]))
-            s = w * ((values[j, 0] - values[i, 0]) * ex + (values[j, 1] - values[i, 1]) * ey
-                     + (values[j, 2] - values[i, 2]) * ez) / r2
-            out[i, 0] += s * ex
-            out[i, 1] += s * ey
-            out[i, 2] += s * ez
+            w = (area_i * areas[j] * 0.5 * (weight_i + weights[j]) * weights_ij[k]
+                 * min(limit_i, limits[j]))
+            s = w * ((values[j, 0] - vx) * ex + (values[j, 1] - vy) * ey
+                     + (values[j, 2] - vz) * ez) / r2
+            sx += s * ex
+            sy += s * ey
+            sz += s * ez
+        out[i, 0] = sx
+        out[i, 1] = sy
+        out[i, 2] = sz
     return out
