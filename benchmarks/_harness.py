@@ -12,10 +12,11 @@ import time
 from pathlib import Path
 
 
-def run_child(script: str, count: int, *args: str) -> dict:
-    """Run ``script --one COUNT ARGS`` in a fresh interpreter; its last stdout line is JSON."""
+def run_child(script: str, count: int, *args: str, env: dict | None = None) -> dict:
+    """Run ``script --one COUNT ARGS`` in a fresh interpreter (``env``: variables to set in its
+    environment); its last stdout line is JSON."""
     child = subprocess.run([sys.executable, script, "--one", str(count), *args], check=True,
-                           capture_output=True, text=True)
+                           capture_output=True, text=True, env={**os.environ, **(env or {})})
     return json.loads(child.stdout.strip().splitlines()[-1])
 
 

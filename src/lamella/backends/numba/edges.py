@@ -26,8 +26,8 @@ def edge_moments(offsets, indices, source_positions, source_volumes, source_thic
     (N, 3); support_radius, m; kind: kernel code.
     """
     n = positions.shape[0]
-    moment = np.zeros((n, 3))
-    coverage = np.zeros(n)
+    moment = np.empty((n, 3))
+    coverage = np.empty(n)
     for i in prange(n):
         mu = 0.0
         mv = 0.0
@@ -61,7 +61,7 @@ def shock_viscosity_acceleration(offsets, indices, positions, velocities, tangen
     dimensionless, support_radius r_c in m, kind the kernel code.
     """
     n = positions.shape[0]
-    out = np.zeros((n, 3))
+    out = np.empty((n, 3))
     ell2 = smoothing_length * smoothing_length
     for i in prange(n):
         if weight[i] <= 0.0:
@@ -71,6 +71,7 @@ def shock_viscosity_acceleration(offsets, indices, positions, velocities, tangen
                     has = True
                     break
             if not has:
+                out[i, 0] = out[i, 1] = out[i, 2] = 0.0
                 continue
         ax = 0.0
         ay = 0.0

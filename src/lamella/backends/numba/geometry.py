@@ -110,7 +110,7 @@ def pca_frames(
     normals = np.empty((n, 3))
     tangent1 = np.empty((n, 3))
     tangent2 = np.empty((n, 3))
-    degenerate = np.zeros(n, dtype=np.bool_)
+    degenerate = np.empty(n, dtype=np.bool_)
     for i in prange(n):
         pnx, pny, pnz = previous_normals[i, 0], previous_normals[i, 1], previous_normals[i, 2]
         # one pass: weighted first and second moments of the offsets from x_i (small numbers,
@@ -301,8 +301,8 @@ def height_fit_curvature(offsets, indices, positions, normals, tangent1, tangent
     the weighted quadratic height fit over tangential neighbours, and a (N,) bool mask of failed
     fits (kappa = 0 there). ``max_row``: the longest neighbour row (scratch size)."""
     n = positions.shape[0]
-    kappa = np.zeros(n)
-    failed = np.zeros(n, dtype=np.bool_)
+    kappa = np.empty(n)
+    failed = np.empty(n, dtype=np.bool_)
     for chunk in prange((n + CHUNK - 1) // CHUNK):
         matrix = np.empty((5, 5))
         basis = np.empty((max_row, 6))

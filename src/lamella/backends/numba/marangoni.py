@@ -37,7 +37,7 @@ def pair_pressure_acceleration(offsets, indices, source_positions, source_volume
             kind: kernel code.
     """
     n = positions.shape[0]
-    out = np.zeros((n, 3))
+    out = np.empty((n, 3))
     for i in prange(n):
         pi = pressure[i] * volumes[i] * volumes[i] / (thickness[i] * thickness[i])
         au = 0.0

@@ -128,7 +128,8 @@ def query_self(radius, origin, cell_size, mask, table_keys, table_cell, cell_key
     cells are looked up once per cell."""
     n = order.shape[0]
     r2 = radius * radius
-    counts = np.zeros(n + 1, dtype=np.int64)
+    counts = np.empty(n + 1, dtype=np.int64)  # every entry set below: np.zeros would be
+    counts[0] = 0  # a parallel region of its own
     dummy = np.empty(0, dtype=np.int32)
     cell_count = cell_start.shape[0] - 1
     for write in (False, True):
@@ -179,7 +180,8 @@ def within_radius_csr(offsets: np.ndarray, indices: np.ndarray, positions: np.nd
     the candidates' order; the distance is computed as ``query_self`` computes it."""
     n = offsets.shape[0] - 1
     r2 = radius * radius
-    counts = np.zeros(n + 1, dtype=np.int64)
+    counts = np.empty(n + 1, dtype=np.int64)  # every entry set below: np.zeros would be
+    counts[0] = 0  # a parallel region of its own
     for write in (False, True):
         if write:
             new_offsets = np.cumsum(counts)
@@ -211,7 +213,8 @@ def query_points(queries, radius, origin, cell_size, mask, table_keys, table_cel
     n = queries.shape[0]
     r2 = radius * radius
     inv_cell = 1.0 / cell_size
-    counts = np.zeros(n + 1, dtype=np.int64)
+    counts = np.empty(n + 1, dtype=np.int64)  # every entry set below: np.zeros would be
+    counts[0] = 0  # a parallel region of its own
     dummy = np.empty(0, dtype=np.int32)
     for write in (False, True):
         if write:
@@ -258,7 +261,8 @@ def tangential_filter_csr(offsets: np.ndarray, indices: np.ndarray, positions: n
     n_i . n_j >= ``cos_max`` and |P_i (x_j - x_i)| <= ``radius`` (m)."""
     n = offsets.shape[0] - 1
     r2 = radius * radius
-    counts = np.zeros(n + 1, dtype=np.int64)
+    counts = np.empty(n + 1, dtype=np.int64)  # every entry set below: np.zeros would be
+    counts[0] = 0  # a parallel region of its own
     for i in prange(n):
         c = 0
         for k in range(offsets[i], offsets[i + 1]):
@@ -283,7 +287,8 @@ def subset_csr(offsets: np.ndarray, indices: np.ndarray, origin: np.ndarray,
     """The CSR lists of a subset of the points: new point k is old point ``origin[k]``, old
     point j is new point ``renumber[j]`` (-1: gone); rows in (new) index order."""
     n = origin.shape[0]
-    counts = np.zeros(n + 1, dtype=np.int64)
+    counts = np.empty(n + 1, dtype=np.int64)  # every entry set below: np.zeros would be
+    counts[0] = 0  # a parallel region of its own
     for k in prange(n):
         c = 0
         for q in range(offsets[origin[k]], offsets[origin[k] + 1]):

@@ -115,7 +115,7 @@ def divergence(form, offsets, indices, positions, tangent1, tangent2, areas, sup
     """Surface divergence (N,) of the vector field ``vectors`` (N, 3), units of u / m, in the
     form ``form`` (PAPER or CORRECTED); ``areas`` (N,) m^2."""
     n = positions.shape[0]
-    out = np.zeros(n)
+    out = np.empty(n)
     for i in prange(n):
         d00 = d01 = d10 = d11 = 0.0  # sum_j A_j grad_w_ij (x) u_ij~
         m00 = m01 = m11 = 0.0  # sum_j A_j grad_w_ij (x) x_ij~ (``_renormalisation``'s)
@@ -179,7 +179,7 @@ def laplacian(form, offsets, indices, positions, tangent1, tangent2, areas, supp
     (BROOKSHAW, CORRECTED or FIT; a failed fit falls back to CORRECTED); ``areas`` (N,) m^2;
     ``max_row``: the longest neighbour row (scratch size)."""
     n, m = values.shape
-    out = np.zeros((n, m))
+    out = np.empty((n, m))
     for chunk in prange((n + CHUNK - 1) // CHUNK):
         gradient_buffer = np.empty((m, 2))
         matrix = np.empty((5, 5))
@@ -187,6 +187,8 @@ def laplacian(form, offsets, indices, positions, tangent1, tangent2, areas, supp
         rhs = np.empty(5)
         for i in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
             if form == BROOKSHAW:
+                for c in range(m):
+                    out[i, c] = 0.0
                 for k in range(offsets[i], offsets[i + 1]):
                     j = indices[k]
                     if j == i:
@@ -228,7 +230,7 @@ def pair_weights(offsets, indices, positions, tangent1, tangent2, areas, support
     c_i = 2 / sum_j A_j F_ij r_ij^2 the second-moment normalisation of the Brookshaw Laplacian.
     Symmetric in i and j (F_ij uses i's tangent plane, F_ji j's)."""
     n = positions.shape[0]
-    scale = np.zeros(n)
+    scale = np.empty(n)
     for i in prange(n):
         moment = 0.0
         for k in range(offsets[i], offsets[i + 1]):
@@ -238,11 +240,12 @@ def pair_weights(offsets, indices, positions, tangent1, tangent2, areas, support
             f, r2 = _pair_weight(i, j, positions, tangent1, tangent2, support_radius, kind)
             moment += areas[j] * f * r2
         scale[i] = 2.0 / moment if moment > 0.0 else 0.0
-    out = np.zeros(indices.shape[0])
+    out = np.empty(indices.shape[0])
     for i in prange(n):
         for k in range(offsets[i], offsets[i + 1]):
             j = indices[k]
             if j == i:
+                out[k] = 0.0
                 continue
             fi, _ = _pair_weight(i, j, positions, tangent1, tangent2, support_radius, kind)
             fj, _ = _pair_weight(j, i, positions, tangent1, tangent2, support_radius, kind)
@@ -260,8 +263,10 @@ def pair_exchange(offsets, indices, weights_ij, areas, weights, values):
     LB(f) (consistent on a regular lattice). Units: those of f times m^2 (times g).
     """
     n, m = values.shape
-    out = np.zeros((n, m))
+    out = np.empty((n, m))
     for i in prange(n):
+        for c in range(m):
+            out[i, c] = 0.0
         for k in range(offsets[i], offsets[i + 1]):
             j = indices[k]
             w = areas[i] * areas[j] * 0.5 * (weights[i] + weights[j]) * weights_ij[k]
@@ -276,7 +281,7 @@ def exchange_rate(offsets, indices, weights_ij, areas, weights):
     ``pair_exchange / (g A)`` at particle i (its Gershgorin radius). ``weights_ij`` S_ij,
     ``areas`` A (m^2), ``weights`` g as in ``pair_exchange``."""
     n = areas.shape[0]
-    out = np.zeros(n)
+    out = np.empty(n)
     for i in prange(n):
         total = 0.0
         for k in range(offsets[i], offsets[i + 1]):
@@ -297,7 +302,7 @@ def central_exchange(offsets, indices, positions, weights_ij, areas, weights, li
     every rigid motion f = U + omega x x. ``values`` (N, 3); units those of f times m^2 (times g).
     """
     n = values.shape[0]
-    out = np.zeros((n, 3))
+    out = np.empty((n, 3))
     for i in prange(n):
         area_i, weight_i, limit_i = areas[i], weights[i], limits[i]
         vx, vy, vz = values[i, 0], values[i, 1], values[i, 2]

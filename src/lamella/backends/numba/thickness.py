@@ -30,7 +30,7 @@ def projected_density(offsets, indices, source_positions, source_volumes, positi
         support_radius: r_c, m. kind: kernel code.
     """
     n = positions.shape[0]
-    out = np.zeros(n)
+    out = np.empty(n)
     for i in prange(n):
         total = 0.0
         for k in range(offsets[i], offsets[i + 1]):

@@ -18,8 +18,8 @@ def neighbourhood_stats(offsets, indices, positions, free):
     """Per particle: the number of free particles among its neighbours (itself included when
     free), and the distance to its nearest other neighbour, m (inf without one)."""
     n = offsets.size - 1
-    count = np.zeros(n, dtype=np.int64)
-    nearest = np.full(n, np.inf)
+    count = np.empty(n, dtype=np.int64)
+    nearest = np.empty(n)
     for i in prange(n):
         c = 0
         best = np.inf
