@@ -16,11 +16,13 @@ tangential filter) live in ``lamella.backends.numba.neighbors``; this module val
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from lamella._validate import as_array, positive, require_finite
+from lamella.backends.numba.fields import largest_distance2
 from lamella.backends.numba.neighbors import (
     cell_coordinates,
     query_points,
@@ -198,8 +200,7 @@ class NeighborCache:
 
     def _moved(self, points: np.ndarray, origin: np.ndarray) -> float:
         """The largest distance of a point from where it was at the search, m."""
-        moved2 = ((points - self._reference[origin]) ** 2).sum(axis=1)
-        return float(np.sqrt(np.max(moved2, initial=0.0)))
+        return math.sqrt(largest_distance2(points, self._reference, origin))
 
 
 def _check_radius(grid: CellGrid, radius: float | None) -> float:

@@ -35,6 +35,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from lamella._validate import seed as as_seed
+from lamella.backends.numba.fields import row_lengths
 from lamella.droplets import DropletState, coalesce
 from lamella.errors import SimulationError
 from lamella.model import Boundaries, Model, Wire
@@ -266,7 +267,7 @@ class Simulation:
         last step's force."""
         model, state, ws, dx = self.model, self._state, self._workspace, self.model.spacing
         bounds = {}
-        speed = float(np.sqrt((state.film.velocities**2).sum(axis=1)).max())
+        speed = float(row_lengths(state.film.velocities).max())
         if speed > 0.0:
             bounds["advection"] = dx / speed
         for term in model.terms:
@@ -345,7 +346,7 @@ class Simulation:
         counts["failed_fits"] += ws.surface.failed_fits
         counts["contacts"] += contacts
         clock = Clock(time=new_time, steps=step, dt=dt, dt_bound=bound,
-                      last_acceleration=float(np.sqrt((acceleration**2).sum(axis=1))[free].max()
+                      last_acceleration=float(row_lengths(acceleration)[free].max()
                                               if free.any() else 0.0))
         self._state = SimState(film=film, droplets=drops, gases=gases, clock=clock,
                                events=counts, rng=state.rng,

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from lamella._validate import as_array, require_finite
+from lamella.backends.numba.fields import row_lengths
 from lamella.droplets import DropletState
 from lamella.physics.gas import EnclosedGas
 
@@ -256,7 +257,7 @@ def _require_positive(name: str, values: np.ndarray, unit: str) -> None:
 
 
 def _require_unit(name: str, vectors: np.ndarray) -> None:
-    err = np.abs(np.linalg.norm(vectors, axis=1) - 1.0)
+    err = np.abs(row_lengths(vectors) - 1.0)
     if err.max() > UNIT_TOLERANCE:
         i = int(np.argmax(err))
         raise ValueError(

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from lamella.backends.numba.fields import row_lengths
 from lamella.errors import SimulationError
 from lamella.model import Model, wire_mask
 from lamella.neighbors import NeighborCache
@@ -79,8 +80,8 @@ def edges(surface: PointSurface, film: FilmState, wire: np.ndarray, kind: int
     moment, coverage = surface.source_sum(edge_moments, (film.thickness,), film.positions,
                                           surface.tangent1, surface.tangent2,
                                           surface.support_radius, kind)
-    weight = edge_weight(moment, coverage, surface.support_radius)
+    length = row_lengths(moment)
+    weight = edge_weight(moment, coverage, surface.support_radius, length)
     weight[wire] = 0.0
-    length = np.sqrt((moment**2).sum(axis=1))
     inward = moment / np.where(length > 0.0, length, 1.0)[:, None]
     return weight, inward, coverage

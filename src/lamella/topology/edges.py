@@ -55,7 +55,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from lamella.backends.numba.edges import edge_moments, shock_viscosity_acceleration
+from lamella.backends.numba.edges import (
+    dilated_max,
+    edge_moments,
+    shock_viscosity_acceleration,
+)
+from lamella.backends.numba.fields import row_lengths
 
 __all__ = ["EDGE_HIGH", "EDGE_LOW", "dilated", "edge_moments", "edge_traction", "edge_weight",
            "shock_viscosity_acceleration"]
@@ -67,9 +72,13 @@ EDGE_HIGH = 0.10
 """|m_i| above which a particle is an edge particle (w = 1)."""
 
 
-def edge_weight(moment: np.ndarray, coverage: np.ndarray, support_radius: float) -> np.ndarray:
-    """(N,) edge weight in [0, 1] from the raw moment and coverage of ``edge_moments``."""
-    m = np.sqrt((moment**2).sum(axis=1)) / (np.maximum(coverage, 1e-300) * support_radius)
+def edge_weight(moment: np.ndarray, coverage: np.ndarray, support_radius: float,
+                length: np.ndarray | None = None) -> np.ndarray:
+    """(N,) edge weight in [0, 1] from the raw moment and coverage of ``edge_moments``
+    (``length``: the moment's row lengths, if the caller has them)."""
+    if length is None:
+        length = row_lengths(moment)
+    m = length / (np.maximum(coverage, 1e-300) * support_radius)
     t = np.clip((m - EDGE_LOW) / (EDGE_HIGH - EDGE_LOW), 0.0, 1.0)
     return t * t * (3.0 - 2.0 * t)
 
@@ -86,11 +95,7 @@ def rows_subset(offsets: np.ndarray, indices: np.ndarray, rows: np.ndarray
 
 def dilated(offsets: np.ndarray, indices: np.ndarray, weight: np.ndarray) -> np.ndarray:
     """(N,) the largest ``weight`` over each particle's CSR neighbour list and itself."""
-    if indices.size == 0:
-        return weight.copy()
-    counts = np.diff(offsets)
-    most = np.maximum.reduceat(weight[indices], np.minimum(offsets[:-1], indices.size - 1))
-    return np.maximum(np.where(counts > 0, most, 0.0), weight)
+    return dilated_max(offsets, indices, weight)
 
 
 def edge_traction(omega: np.ndarray, unit_push: np.ndarray, inward: np.ndarray,

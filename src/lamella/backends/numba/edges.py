@@ -11,7 +11,7 @@ from numba import njit, prange
 from lamella.backends.numba.kernels import kernel_value
 from lamella.backends.numba.pairs import gradient_factor, tangent_offset
 
-__all__ = ["edge_moments", "shock_viscosity_acceleration"]
+__all__ = ["dilated_max", "edge_moments", "shock_viscosity_acceleration"]
 
 
 @njit(cache=True, parallel=True)
@@ -104,4 +104,17 @@ def shock_viscosity_acceleration(offsets, indices, positions, velocities, tangen
         out[i, 0] = ax
         out[i, 1] = ay
         out[i, 2] = az
+    return out
+
+
+@njit(cache=True, parallel=True)
+def dilated_max(offsets, indices, weight):
+    """(N,) the largest ``weight`` (N,) over each particle's CSR neighbour list and itself."""
+    n = offsets.shape[0] - 1
+    out = np.empty(n)
+    for i in prange(n):
+        most = weight[i]
+        for k in range(offsets[i], offsets[i + 1]):
+            most = max(most, weight[indices[k]])
+        out[i] = most
     return out
