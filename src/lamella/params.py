@@ -34,6 +34,11 @@ class FilmParameters:
                                description="Liquid density rho.")
     viscosity: float = parameter(1.0e-3, unit="Pa s", ge=0, scene="fluid.viscosity",
                                  description="Dynamic viscosity mu of the liquid.")
+    drainage: bool = parameter(
+        False, unit="", scene="fluid.drainage",
+        description="Drainage: the liquid flows between the film's two immobile faces, a "
+        "Poiseuille flux h^3 / (12 mu) grad(-rho g . x - (gamma/2) LB h) that moves volume "
+        "between particles (lamella.physics.drainage); needs viscosity > 0.")
     tension_clean: float = parameter(
         0.04, unit="N/m", gt=0, scene="surfactant.tension_clean",
         description="gamma0 of the equation of state: the tension without surfactant of the "
@@ -114,6 +119,9 @@ class FilmParameters:
         if not self.minimum_tension < self.tension_clean:
             raise ValueError(f"minimum_tension: {self.minimum_tension!r} N/m; allowed: >= 0 and "
                              f"below tension_clean = {self.tension_clean!r} N/m")
+        if self.drainage and not self.viscosity > 0.0:
+            raise ValueError(f"drainage: true needs viscosity > 0 Pa s (the Poiseuille "
+                             f"mobility h^3 / (12 mu)); viscosity is {self.viscosity!r} Pa s")
 
     @property
     def collapse_concentration(self) -> float:

@@ -42,6 +42,7 @@ from lamella.model import Boundaries, Model, Wire
 from lamella.neighbors import NeighborCache
 from lamella.params import FilmParameters
 from lamella.physics import gas as gas_model
+from lamella.physics.drainage import drainage_bounds
 from lamella.physics.surfactant import free_energy
 from lamella.physics.thickness import match_volume
 from lamella.stages.forces import forces
@@ -273,8 +274,13 @@ class Simulation:
         for term in model.terms:
             for name, value in term.dt_bounds(model, state, ws).items():
                 bounds[name] = min(value, bounds.get(name, math.inf))
-        if model.params.surface_diffusivity > 0.0:
-            bounds["diffusion"] = dx * dx / (4.0 * model.params.surface_diffusivity)
+        p = model.params
+        if p.surface_diffusivity > 0.0:
+            bounds["diffusion"] = dx * dx / (4.0 * p.surface_diffusivity)
+        if p.drainage:
+            bounds.update(drainage_bounds(ws.thickness, ws.surface_tension,
+                                          p.gravity_at(state.clock.time), p.density,
+                                          p.viscosity, dx))
         if state.clock.last_acceleration > 0.0:
             bounds["force"] = math.sqrt(dx / state.clock.last_acceleration)
         return bounds

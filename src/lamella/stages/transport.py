@@ -5,14 +5,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from lamella.errors import SimulationError
 from lamella.model import Model
+from lamella.physics.drainage import drainage_rate
 from lamella.physics.surfactant import diffusion_rate
 from lamella.physics.thickness import advect_thickness
 from lamella.stages.checks import check_fields
 from lamella.state import FilmState, SimState
 from lamella.workspace import Workspace
 
-__all__ = ["transport"]
+__all__ = ["drain", "transport"]
 
 
 def transport(model: Model, state: SimState, ws: Workspace, positions: np.ndarray,
@@ -32,11 +34,32 @@ def transport(model: Model, state: SimState, ws: Workspace, positions: np.ndarra
     divergence = surface.divergence(velocities)
     thickness = advect_thickness(film.thickness, ws.thickness, divergence, dt,
                                  p.thickness_blend_rate)
+    volumes = film.volumes
+    if p.drainage:
+        volumes, thickness = drain(model, state, ws, thickness, dt, step)
     check_fields(step, p.max_speed, thickness=thickness)
     return FilmState(
         positions=positions, velocities=velocities, normals=ws.normals,
-        tangent1=surface.tangent1, volumes=film.volumes, thickness=thickness,
+        tangent1=surface.tangent1, volumes=volumes, thickness=thickness,
         surfactant_amount=amounts, flags=film.flags,
         rims=model.rims_at(state.clock.time + dt), spacing=film.spacing, ids=film.ids,
         next_id=film.next_id,
     )
+
+
+def drain(model: Model, state: SimState, ws: Workspace, thickness: np.ndarray, dt: float,
+          step: int) -> tuple[np.ndarray, np.ndarray]:
+    """(volumes (N,) m^3, advected ``thickness`` (N,) m) after ``dt`` s of drainage
+    (``physics.drainage``, on the geometry of ``ws`` at the step's start): each particle's
+    thickness scales with its volume. A volume driven to <= 0 (a step far beyond the drainage
+    bound) stops the run as unstable."""
+    p, film, surface = model.params, state.film, ws.surface
+    nb = surface.neighbors
+    volumes = film.volumes + dt * drainage_rate(
+        nb.offsets, nb.indices, surface.pair_weights, ws.areas, ws.thickness, ws.surface_tension,
+        film.positions, p.gravity_at(state.clock.time), p.density, p.viscosity)
+    if not volumes.min() > 0.0:
+        i = int(np.argmin(volumes))
+        raise SimulationError(step, "volume", i, f"is {volumes[i]:.4g} m^3 after drainage; "
+                              "allowed: > 0 (the step is beyond the drainage bound)")
+    return volumes, thickness * (volumes / film.volumes)

@@ -22,8 +22,8 @@ from lamella.backends.numba.geometry import (
 from lamella.backends.numba.pairs import gradient_factor, offset, tangent_offset
 
 __all__ = ["BROOKSHAW", "CORRECTED", "DIFFERENCE", "FIT", "PAPER", "SYMMETRIC", "central_exchange",
-           "divergence", "exchange_rate",
-           "gradient", "laplacian", "pair_exchange", "pair_weights"]
+           "divergence", "exchange_rate", "gradient", "laplacian", "pair_exchange",
+           "pair_weights", "upwind_exchange"]
 
 DIFFERENCE, CORRECTED, SYMMETRIC, FIT, BROOKSHAW, PAPER = range(6)
 _SINGULAR = 1e-10  # det(M) below this times trace(M)^2: no renormalisation
@@ -272,6 +272,31 @@ def pair_exchange(offsets, indices, weights_ij, areas, weights, values):
             w = areas[i] * areas[j] * 0.5 * (weights[i] + weights[j]) * weights_ij[k]
             for c in range(m):
                 out[i, c] += w * (values[j, c] - values[i, c])
+    return out
+
+
+@njit(cache=True, parallel=True)
+def upwind_exchange(offsets, indices, weights_ij, areas, mobility, potential):
+    """Conservative flux of a potential's descent, (N,): sum_j A_i A_j S_ij M_up (phi_j - phi_i)
+    with M_up the ``mobility`` of the pair's upstream particle (the one at the higher
+    ``potential`` phi; the flux runs from it to the other).
+
+    Divided by A_i it approximates div(M grad phi), first-order upwind in M (monotone, as a
+    first-order upwind flux of a conservation law is): on a linear phi it is grad M . grad phi
+    exactly where the rows' second moments are the lattice's. Every factor of a pair's flux is
+    the same from i and from j but the sign of phi_j - phi_i, so what i gains j loses.
+    ``weights_ij``: S_ij of ``pair_weights``; ``areas`` A, m^2; units: M phi m^2 / m^2.
+    """
+    n = areas.shape[0]
+    out = np.empty(n)
+    for i in prange(n):
+        total = 0.0
+        for k in range(offsets[i], offsets[i + 1]):
+            j = indices[k]
+            difference = potential[j] - potential[i]
+            upstream = mobility[i] if difference < 0.0 else mobility[j]
+            total += areas[i] * areas[j] * weights_ij[k] * upstream * difference
+        out[i] = total
     return out
 
 
