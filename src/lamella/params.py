@@ -93,6 +93,12 @@ class FilmParameters:
         10.0, unit="1/s", ge=0, scene="solver.thickness_blend_rate",
         description="Rate at which the advected thickness relaxes towards the thickness from "
         "the particle distribution.")
+    hold_particles: bool = parameter(
+        False, unit="", scene="solver.hold_particles",
+        description="Hold every particle where it is (no forces, no motion, velocities 0): only "
+        "transport runs (drainage, surfactant diffusion, the thickness) and the topology stage, "
+        "at the transport's own stability bounds; for processes far slower than the film's "
+        "mechanics, e.g. the drainage of a film held in a frame.")
     courant: float = parameter(0.8, unit="-", gt=0, le=1, scene="solver.courant",
                                description="dt = courant x the smallest stability bound.")
     max_dt: float = parameter(1.0e-3, unit="s", gt=0, scene="solver.max_dt",

@@ -255,8 +255,9 @@ class Progress:
         width = 24
         filled = int(width * frame / max(self.total, 1))
         eta_text = f"ETA {eta:.0f} s" if math.isfinite(eta) else ""
+        clock = f"{sim.time * 1e3:.3f} ms" if sim.time < 10.0 else f"{sim.time:.1f} s"
         line = (f"[{'#' * filled}{'.' * (width - filled)}] frame {frame}/{self.total}  "
-                f"t = {sim.time * 1e3:.3f} ms  {rate:.0f} steps/s  {sim.state.count} particles  "
+                f"t = {clock}  {rate:.0f} steps/s  {sim.state.count} particles  "
                 f"{eta_text}")
         end = "\n" if self.diagnostics or not self.stream.isatty() or frame == self.total else ""
         print(("\r" if self.stream.isatty() else "") + line, end=end, file=self.stream,

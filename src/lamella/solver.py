@@ -264,17 +264,18 @@ class Simulation:
 
     def time_step_bounds(self) -> dict[str, float]:
         """Every stability bound on dt, s (before the Courant factor), by name: advection,
-        the terms' bounds (flexural, marangoni, viscous, ...), surfactant diffusion and the
-        last step's force."""
+        the terms' bounds (flexural, marangoni, viscous, ...), surfactant diffusion, drainage
+        and the last step's force (with ``hold_particles``: diffusion and drainage only)."""
         model, state, ws, dx = self.model, self._state, self._workspace, self.model.spacing
         bounds = {}
-        speed = float(row_lengths(state.film.velocities).max())
-        if speed > 0.0:
-            bounds["advection"] = dx / speed
-        for term in model.terms:
-            for name, value in term.dt_bounds(model, state, ws).items():
-                bounds[name] = min(value, bounds.get(name, math.inf))
         p = model.params
+        if not p.hold_particles:  # held particles feel no force: only transport's bounds
+            speed = float(row_lengths(state.film.velocities).max())
+            if speed > 0.0:
+                bounds["advection"] = dx / speed
+            for term in model.terms:
+                for name, value in term.dt_bounds(model, state, ws).items():
+                    bounds[name] = min(value, bounds.get(name, math.inf))
         if p.surface_diffusivity > 0.0:
             bounds["diffusion"] = dx * dx / (4.0 * p.surface_diffusivity)
         if p.drainage:
@@ -294,6 +295,8 @@ class Simulation:
                 return p.courant * self.spacing / speed, "droplet advection"
             return p.max_dt, "max_dt"
         bounds = self.time_step_bounds()
+        if not bounds:  # held particles without drainage or diffusion: nothing bounds dt
+            return p.max_dt, "max_dt"
         name = min(bounds, key=bounds.get)
         dt = p.courant * bounds[name]
         if dt > p.max_dt:
@@ -328,10 +331,15 @@ class Simulation:
         # initial velocities count as half a step before t = 0: the first kick is dt)
         last = state.clock.dt
         kick_dt = 0.5 * (last + dt) if last > 0.0 else dt
-        tangential, normal, inertia = run(forces, model, state, ws)
-        normal, gases = run(gas_pressure, state, ws, normal, inertia, kick_dt, dt)
-        positions, velocities, acceleration, contacts = run(
-            integrate, model, state, ws, tangential, normal, kick_dt, dt, step)
+        if model.params.hold_particles:  # no forces, no motion: the film as it is
+            positions, gases, contacts = state.film.positions.copy(), state.gases, 0
+            velocities = np.zeros_like(state.film.velocities)
+            acceleration = velocities
+        else:
+            tangential, normal, inertia = run(forces, model, state, ws)
+            normal, gases = run(gas_pressure, state, ws, normal, inertia, kick_dt, dt)
+            positions, velocities, acceleration, contacts = run(
+                integrate, model, state, ws, tangential, normal, kick_dt, dt, step)
         film = run(transport, model, state, ws, positions, velocities, dt, step)
         enabled = model.topology.enabled
         cache = self.neighbor_cache

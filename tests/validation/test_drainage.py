@@ -121,3 +121,27 @@ def test_drainage_in_the_step_moves_liquid_down_and_keeps_the_volume():
 def test_drainage_needs_a_viscosity():
     with pytest.raises(ValueError, match="drainage: true needs viscosity > 0"):
         FilmParameters(drainage=True, viscosity=0.0)
+
+
+def test_held_particles_stay_put_and_step_at_transport_bounds():
+    """``solver.hold_particles``: no particle moves, velocities are 0, and dt is set by the
+    transport's bounds (drainage and diffusion here), not by the film's waves; volume kept."""
+    start = sample.square(SIDE, 5e-4, 1e-6)
+    params = FilmParameters(gravity=(0.0, -G, 0.0), drainage=True, hold_particles=True,
+                            max_dt=100.0)
+    sim = Simulation(start.copy(), params)
+    bounds = sim.time_step_bounds()
+    assert set(bounds) == {"diffusion", "drainage", "drainage_capillary"}
+    dt, bound = sim.stable_dt()
+    assert bound == min(bounds, key=bounds.get)
+    assert dt == pytest.approx(params.courant * min(bounds.values())) and dt > 1.0
+    for _ in range(20):
+        sim.step()
+    film = sim.state
+    assert np.array_equal(film.positions, start.positions)
+    assert not film.velocities.any()
+    assert abs(film.volumes.sum() - start.volumes.sum()) / start.volumes.sum() < 1e-13
+    top = start.positions[:, 1] > 0.4 * SIDE
+    assert film.volumes[top].sum() < start.volumes[top].sum()  # drained from the top
+    dry = Simulation(start.copy(), params.replace(drainage=False, surface_diffusivity=0.0))
+    assert dry.stable_dt() == (100.0, "max_dt")  # nothing bounds a held film at rest
