@@ -26,7 +26,7 @@ from lamella.scene import load_scene
 
 PRESETS = ("oscillating_bubble", "irregular_bubble", "marangoni", "rayleigh_taylor_circular",
            "rayleigh_taylor_square", "catenoid", "wet_film_dripping", "half_bubble",
-           "bubble_burst")
+           "bubble_burst", "vertical_film_drainage")
 PAPER = ("oscillating_bubble", "irregular_bubble", "catenoid", "wet_film_dripping",
          "bubble_burst", "marangoni", "half_bubble")  # paper quality (below: coarser)
 COARSER = {  # paper-quality scenes run coarser than the paper to fit in minutes: the largest
@@ -44,6 +44,7 @@ FRAMES = {  # the frame that shows a preset's topology event, where it is not th
     "half_bubble": 20,  # paper quality: swirling, before its rupture at 40 ms
     "catenoid": 23,  # the pinch-off (paper quality: 4539 film particles, 127 droplets)
     "wet_film_dripping": 21,  # dripping from the bottom
+    "vertical_film_drainage": 60,  # the hour's end: colour bands down to a third of the film
 }
 STILL = (1280, 720)
 VIDEO = (640, 360)
