@@ -34,7 +34,8 @@ class Fields:
     Attributes:
         thickness: film thickness from the particle distribution, edge-corrected, (N,) m.
         areas: film area A = V / thickness, (N,) m^2.
-        mean_curvature: kappa = kappa1 + kappa2 of the height fit, (N,) 1/m.
+        mean_curvature: kappa = kappa1 + kappa2 of the height fit, (N,) 1/m (None in the
+            topology stage's intermediate geometries, ``stages.geometry.with_curvature``).
         concentration: surfactant per area of one interface, Gamma = s / A, (N,) mol/m^2.
         surface_tension: gamma(Gamma) of the equation of state, per interface, (N,) N/m.
         edge_weight: free-edge weight in [0, 1] (0 inside a film and on wires), (N,).
@@ -45,7 +46,7 @@ class Fields:
 
     thickness: np.ndarray
     areas: np.ndarray
-    mean_curvature: np.ndarray
+    mean_curvature: np.ndarray | None
     concentration: np.ndarray
     surface_tension: np.ndarray
     edge_weight: np.ndarray

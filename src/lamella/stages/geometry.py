@@ -8,6 +8,8 @@ tension gamma(Gamma), the free-edge weights and directions (``topology.edges``) 
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from lamella.backends.numba.fields import row_lengths
@@ -20,18 +22,19 @@ from lamella.surface import PointSurface
 from lamella.topology.edges import edge_moments, edge_weight
 from lamella.workspace import Fields, Workspace
 
-__all__ = ["edges", "geometry"]
+__all__ = ["edges", "geometry", "with_curvature"]
 
 
 def geometry(model: Model, film: FilmState, step: int, *, strict: bool = True,
-             neighbor_cache: NeighborCache | None = None) -> Workspace:
+             neighbor_cache: NeighborCache | None = None, curvature: bool = True) -> Workspace:
     """The workspace of ``film`` (its neighbour search from ``neighbor_cache`` if given: the
-    same lists, found faster). A particle without neighbours, a concentration at the
-    Langmuir saturation (more than a full monolayer) or, without a minimum tension
-    (``FilmParameters.minimum_tension`` = 0), a tension <= 0 raise ``SimulationError`` for
-    ``step``; with ``strict`` False such particles are listed in ``Fields.defects`` instead,
-    for the topology stage to turn into droplets (liquid that has left the film or piled up
-    beyond what a film particle represents)."""
+    same lists, found faster; without ``curvature`` its ``mean_curvature`` is None until
+    ``with_curvature``, for the topology stage's intermediate geometries). A particle
+    without neighbours, a concentration at the Langmuir saturation (more than a full
+    monolayer) or, without a minimum tension (``FilmParameters.minimum_tension`` = 0), a
+    tension <= 0 raise ``SimulationError`` for ``step``; with ``strict`` False such particles
+    are listed in ``Fields.defects`` instead, for the topology stage to turn into droplets
+    (liquid that has left the film or piled up beyond what a film particle represents)."""
     p = model.params
     surface = PointSurface(film, model.support_radius, kernel=p.kernel,
                            neighbor_cache=neighbor_cache)
@@ -66,10 +69,19 @@ def geometry(model: Model, film: FilmState, step: int, *, strict: bool = True,
                               f"is {tension[i]:.4g} N/m at a concentration of "
                               f"{concentration[i]:.4g} mol/m^2; allowed: > 0")
     defects |= slack
-    fields = Fields(thickness=thickness, areas=areas, mean_curvature=surface.mean_curvature(),
+    fields = Fields(thickness=thickness, areas=areas,
+                    mean_curvature=surface.mean_curvature() if curvature else None,
                     concentration=concentration, surface_tension=tension, edge_weight=weight,
                     inward=inward, defects=defects)
     return Workspace.of(surface, fields, wire)
+
+
+def with_curvature(ws: Workspace) -> Workspace:
+    """``ws`` with its mean curvature (the same bits as ``geometry`` computes: the same
+    surface's height fit), if ``geometry`` left it out."""
+    if ws.mean_curvature is not None:
+        return ws
+    return dataclasses.replace(ws, mean_curvature=ws.surface.mean_curvature())
 
 
 def edges(surface: PointSurface, film: FilmState, wire: np.ndarray, kind: int

@@ -14,7 +14,7 @@ from lamella.model import Model, wire_mask
 from lamella.neighbors import NeighborCache
 from lamella.physics.gas import EnclosedGas
 from lamella.physics.thickness import match_volume
-from lamella.stages.geometry import geometry
+from lamella.stages.geometry import geometry, with_curvature
 from lamella.state import FilmState
 from lamella.topology.edges import dilated
 from lamella.topology.resample import ResampleBudgetError, resample
@@ -91,9 +91,10 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
         film, drops, origin = to_droplets(film, drops, convert)
         nearest = None  # of the particles before the conversion
         gases = remap_gases(kept, origin, convert.size, events)
-        ws = geometry(model, film, step, strict=False, neighbor_cache=neighbor_cache)
+        ws = geometry(model, film, step, strict=False, neighbor_cache=neighbor_cache,
+                      curvature=False)
         if events.get("film_gone"):
-            return film, ws, drops, []
+            return film, with_curvature(ws), drops, []
     # a closed film torn open without a conversion (its particles pulled apart) has a free
     # edge: it holds no gas any more either
     kept = [g for g in gases if not (ws.edge_weight[g.particles] > 0.5).any()]
@@ -109,7 +110,8 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
         if heavy.any():
             film, drops = drip(film, drops, f.thickness, np.full(film.count, limit), heavy)
             events["drips"] += int(heavy.sum())
-            ws = geometry(model, film, step, strict=False, neighbor_cache=neighbor_cache)
+            ws = geometry(model, film, step, strict=False, neighbor_cache=neighbor_cache,
+                          curvature=False)
             f = ws
     interior = (f.edge_weight == 0.0) & ~wire_mask(film)
     film, drops, captured = capture_droplets(film, drops, interior, spacing, t.droplet_capture)
@@ -138,9 +140,11 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
             gases = remap_gases(gases, origin, film.count, events)
             film = result.state
     if captured or events["inserted"] or events["merged"]:
-        ws = geometry(model, film, step, strict=False, neighbor_cache=neighbor_cache)
+        ws = geometry(model, film, step, strict=False, neighbor_cache=neighbor_cache,
+                      curvature=False)
     film.thickness = match_volume(film.thickness, ws.thickness, film.volumes)
-    return film, ws, drops, gases
+    # the intermediate geometries above skip the height fit; the next step's forces need it
+    return film, with_curvature(ws), drops, gases
 
 
 def remap_gases(gases: list[EnclosedGas], origin: np.ndarray, old_count: int,
