@@ -285,7 +285,8 @@ def upwind_exchange(offsets, indices, weights_ij, areas, mobility, potential):
     first-order upwind flux of a conservation law is): on a linear phi it is grad M . grad phi
     exactly where the rows' second moments are the lattice's. Every factor of a pair's flux is
     the same from i and from j but the sign of phi_j - phi_i, so what i gains j loses.
-    ``weights_ij``: S_ij of ``pair_weights``; ``areas`` A, m^2; units: M phi m^2 / m^2.
+    ``weights_ij``: S_ij of ``pair_weights`` (1/m^4); ``areas`` A, m^2; units: those of
+    M phi (m^3/s for a mobility in m^3/(Pa s) and a potential in Pa).
     """
     n = areas.shape[0]
     out = np.empty(n)
