@@ -1,12 +1,21 @@
 """The step's per-particle reductions (``backends/numba/fields.py``, ``edges.dilated_max``) give
-the bits of the NumPy expressions they replaced, on rows of every magnitude."""
+the bits of the NumPy expressions they replaced, on rows of every magnitude, by their serial and
+their parallel kernels (``PARALLEL_MIN`` rows and more)."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from lamella.backends.numba.edges import dilated_max
-from lamella.backends.numba.fields import all_finite, largest_distance2, row_lengths
+from lamella.backends.numba.fields import (
+    PARALLEL_MIN,
+    all_finite,
+    largest_distance2,
+    row_lengths,
+)
+
+SIZES = pytest.mark.parametrize("count", [20_011, PARALLEL_MIN + 17])
 
 
 def _vectors(count: int = 20_011, seed: int = 1) -> np.ndarray:
@@ -14,15 +23,17 @@ def _vectors(count: int = 20_011, seed: int = 1) -> np.ndarray:
     return rng.normal(size=(count, 3)) * 10.0 ** rng.uniform(-9, 3, size=(count, 1))
 
 
-def test_row_lengths_are_numpys_bit_for_bit():
-    v = _vectors()
+@SIZES
+def test_row_lengths_are_numpys_bit_for_bit(count):
+    v = _vectors(count)
     assert np.array_equal(row_lengths(v), np.sqrt((v**2).sum(axis=1)))
     assert np.array_equal(row_lengths(v), np.linalg.norm(v, axis=1))
     assert np.array_equal(row_lengths(v[::2]), np.linalg.norm(v[::2], axis=1))  # strided
 
 
-def test_all_finite_finds_one_bad_value_anywhere():
-    v = _vectors()
+@SIZES
+def test_all_finite_finds_one_bad_value_anywhere(count):
+    v = _vectors(count)
     assert all_finite(v) and all_finite(v[:, 0].copy()) and all_finite(np.empty((0, 3)))
     for bad in (np.nan, np.inf, -np.inf):
         for where in ((0, 0), (7_001, 2), (v.shape[0] - 1, 1)):
@@ -31,9 +42,10 @@ def test_all_finite_finds_one_bad_value_anywhere():
             assert not all_finite(w)
 
 
-def test_largest_distance_follows_the_origin_of_each_point():
+@SIZES
+def test_largest_distance_follows_the_origin_of_each_point(count):
     rng = np.random.default_rng(2)
-    v = _vectors()
+    v = _vectors(count)
     reference = v + rng.normal(size=v.shape) * 1e-3
     origin = rng.permutation(v.shape[0])
     expected = ((v - reference[origin]) ** 2).sum(axis=1).max()
