@@ -149,6 +149,10 @@ class Model:
         budget = 4 * film.count if topology.max_particles is None else topology.max_particles
         spacing = film.nominal_spacing
         wires, wire_rest, rim_motion = _resolve_wires(film, boundaries)
+        moving = [type(w.motion).__name__ for w in wires if not isinstance(w.motion, Fixed)]
+        if params.hold_particles and moving:
+            raise ValueError(f"solver.hold_particles: true holds every particle, but a wire "
+                             f"moves ({moving[0]}); allowed: fixed wires only")
         return cls(params=params, terms=terms, topology=topology, boundaries=boundaries,
                    ruptures=ruptures, spacing=spacing,
                    support_radius=params.support_factor * spacing, budget=budget,

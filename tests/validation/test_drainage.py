@@ -145,3 +145,12 @@ def test_held_particles_stay_put_and_step_at_transport_bounds():
     assert film.volumes[top].sum() < start.volumes[top].sum()  # drained from the top
     dry = Simulation(start.copy(), params.replace(drainage=False, surface_diffusivity=0.0))
     assert dry.stable_dt() == (100.0, "max_dt")  # nothing bounds a held film at rest
+
+
+def test_held_particles_refuse_a_moving_wire():
+    from lamella.boundary import Translation
+    from lamella.model import Boundaries
+
+    with pytest.raises(ValueError, match=r"solver.hold_particles: .* a wire moves \(Translation\)"):
+        Simulation(sample.square(SIDE, 5e-4, 1e-6), FilmParameters(hold_particles=True),
+                   Boundaries(motion=Translation((0.0, 0.0, 1e-3))))
