@@ -154,3 +154,18 @@ def test_held_particles_refuse_a_moving_wire():
     with pytest.raises(ValueError, match=r"solver.hold_particles: .* a wire moves \(Translation\)"):
         Simulation(sample.square(SIDE, 5e-4, 1e-6), FilmParameters(hold_particles=True),
                    Boundaries(motion=Translation((0.0, 0.0, 1e-3))))
+
+
+def test_a_draining_run_resumes_to_the_same_bytes(tmp_path):
+    """``vertical_film_drainage`` (held particles, volumes changing every step) resumed from a
+    checkpoint writes the frames of an uninterrupted run, byte for byte."""
+    from lamella.runner import run
+    from lamella.scene import load_scene
+
+    scene = load_scene("vertical_film_drainage", {"output.checkpoint_every": 1})
+    run(scene, tmp_path / "full", 6)
+    run(scene, tmp_path / "split", 3)
+    run(scene, tmp_path / "split", 6, resume=True)
+    for frame in range(4, 7):
+        name = f"frames/frame_{frame:05d}.vtp"
+        assert (tmp_path / "full" / name).read_bytes() == (tmp_path / "split" / name).read_bytes()
