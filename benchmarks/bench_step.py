@@ -113,15 +113,7 @@ def census(count: int, steps: int, scene: str | None = None, after: float = 0.0)
     import _census
 
     _census.count_parallel_regions()  # before any kernel is loaded
-    from lamella.params import FilmParameters
-    from lamella.solver import Simulation
-
-    if scene:
-        sim = scene_simulation(scene, after)
-    else:
-        sim = Simulation(bubble(count), FilmParameters(), enclosed="all")
-        for _ in range(2):
-            sim.step()
+    sim = scene_simulation(scene, after) if scene else bubble_simulation(count)
     kernels = _census.KernelCensus()
     regions, particles = _census.REGIONS[0], []
     for _ in range(steps):
@@ -136,11 +128,11 @@ def census(count: int, steps: int, scene: str | None = None, after: float = 0.0)
             **counts}
 
 
-def measure_scene(name: str, after: float, steps: int) -> dict:
-    """us per particle-step of the preset ``name`` over ``steps`` steps from ``after`` s on."""
+def timed_steps(sim, steps: int) -> tuple[list[float], float, dict[str, list[float]]]:
+    """``steps`` steps of ``sim``: the wall time of each (s), the median particle count, and
+    each stage's time per step (s, ``Simulation.timings``)."""
     from lamella.solver import STAGES
 
-    sim = scene_simulation(name, after)
     names = [stage.__name__ for stage in STAGES]
     walls, particles, stages = [], [], {name: [] for name in names}
     for _ in range(steps):
@@ -148,52 +140,60 @@ def measure_scene(name: str, after: float, steps: int) -> dict:
         sim.step()
         walls.append(time.perf_counter() - start)
         particles.append(sim.state.count)
-        for stage in names:
-            stages[stage].append(sim.timings[stage] - before[stage])
-    n = statistics.median(particles)
+        for name in names:
+            stages[name].append(sim.timings[name] - before[name])
+    return walls, statistics.median(particles), stages
+
+
+def per_particle_us(seconds: list[float], particles: float) -> float:
+    """The median of ``seconds`` per particle, us."""
+    return statistics.median(seconds) / particles * 1e6
+
+
+def measure_scene(name: str, after: float, steps: int) -> dict:
+    """us per particle-step of the preset ``name`` over ``steps`` steps from ``after`` s on."""
+    walls, n, stages = timed_steps(scene_simulation(name, after), steps)
     return {"scene": name, "after_s": after, "steps_timed": steps, "particles": n,
-            "us_per_particle_step": statistics.median(walls) / n * 1e6,
-            "us_per_particle_step_by_stage": {k: statistics.median(v) / n * 1e6
+            "us_per_particle_step": per_particle_us(walls, n),
+            "us_per_particle_step_by_stage": {k: per_particle_us(v, n)
                                               for k, v in stages.items()}}
 
 
-def measure(count: int, steps: int, skin: float | None = None) -> dict:
-    from lamella.backends.numba.threads import thread_count
+def bubble_simulation(count: int, skin: float | None = None):
+    """The ``count`` bubble with its gas (the neighbour cache's ``skin`` if given), after two
+    warm-up steps (the kernels loaded)."""
     from lamella.params import FilmParameters
-    from lamella.solver import STAGES, Simulation
+    from lamella.solver import Simulation
 
     sim = Simulation(bubble(count), FilmParameters(), enclosed="all")
     if skin is not None:
         sim.neighbor_cache.skin = skin
     for _ in range(2):
         sim.step()
+    return sim
+
+
+def measure(count: int, steps: int, skin: float | None = None) -> dict:
+    from lamella.backends.numba.threads import thread_count
+
+    sim = bubble_simulation(count, skin)
     searches = sim.neighbor_cache.searches
-    names = [stage.__name__ for stage in STAGES]
-    walls, stages = [], {name: [] for name in names}
-    for _ in range(steps):
-        before = dict(sim.timings)
-        start = time.perf_counter()
-        sim.step()
-        walls.append(time.perf_counter() - start)
-        for name in names:
-            stages[name].append(sim.timings[name] - before[name])
-    n = sim.state.count
-    us = statistics.median(walls) / n * 1e6
+    walls, _, stages = timed_steps(sim, steps)
+    n = sim.state.count  # a bubble at rest keeps its particles
     sweep = bare_sweep_seconds(sim)
     return {
         "particles": n,
         "neighbors_per_particle": float(sim.workspace.surface.neighbor_counts.mean()),
         "threads": thread_count(),
         "steps_timed": steps,
-        "us_per_particle_step": us,
+        "us_per_particle_step": per_particle_us(walls, n),
         "us_per_particle_step_mean": statistics.mean(walls) / n * 1e6,
         "s_per_step": statistics.median(walls),
         "bare_sweep_us_per_particle": sweep / n * 1e6,
         "step_over_sweep": statistics.median(walls) / sweep,
         "neighbor_skin": sim.neighbor_cache.skin,
         "neighbor_searches_in_timed_steps": sim.neighbor_cache.searches - searches,
-        "us_per_particle_step_by_stage": {
-            name: statistics.median(v) / n * 1e6 for name, v in stages.items()},
+        "us_per_particle_step_by_stage": {k: per_particle_us(v, n) for k, v in stages.items()},
         "dt_s": sim.dt,
         "dt_bound": sim.dt_bound,
         "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,

@@ -53,6 +53,13 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
     step from ``time`` to ``new_time`` (s). Counts go into ``events``; ``events["film_gone"]``
     is set when no film is left. ``neighbor_cache``: as for ``stages.geometry.geometry``."""
     t, spacing = model.topology, model.spacing
+
+    def rebuild(changed: FilmState) -> Workspace:
+        """The workspace of ``changed`` without its height fit (``with_curvature`` adds it to
+        the one returned)."""
+        return geometry(model, changed, step, strict=False, neighbor_cache=neighbor_cache,
+                        curvature=False)
+
     # a scene rupture acts in the step whose interval [t, t + dt) holds its time
     due = [e for e in model.ruptures if time <= e.time < new_time]
     nearest = None
@@ -91,8 +98,7 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
         film, drops, origin = to_droplets(film, drops, convert)
         nearest = None  # of the particles before the conversion
         gases = remap_gases(kept, origin, convert.size, events)
-        ws = geometry(model, film, step, strict=False, neighbor_cache=neighbor_cache,
-                      curvature=False)
+        ws = rebuild(film)
         if events.get("film_gone"):
             return film, with_curvature(ws), drops, []
     # a closed film torn open without a conversion (its particles pulled apart) has a free
@@ -110,8 +116,7 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
         if heavy.any():
             film, drops = drip(film, drops, f.thickness, np.full(film.count, limit), heavy)
             events["drips"] += int(heavy.sum())
-            ws = geometry(model, film, step, strict=False, neighbor_cache=neighbor_cache,
-                          curvature=False)
+            ws = rebuild(film)
             f = ws
     interior = (f.edge_weight == 0.0) & ~wire_mask(film)
     film, drops, captured = capture_droplets(film, drops, interior, spacing, t.droplet_capture)
@@ -140,8 +145,7 @@ def change_topology(model: Model, film: FilmState, ws: Workspace, drops: Droplet
             gases = remap_gases(gases, origin, film.count, events)
             film = result.state
     if captured or events["inserted"] or events["merged"]:
-        ws = geometry(model, film, step, strict=False, neighbor_cache=neighbor_cache,
-                      curvature=False)
+        ws = rebuild(film)
     film.thickness = match_volume(film.thickness, ws.thickness, film.volumes)
     # the intermediate geometries above skip the height fit; the next step's forces need it
     return film, with_curvature(ws), drops, gases
