@@ -27,9 +27,11 @@ SIDE, H0, MU, RHO, G = 0.01, 3e-6, 2e-3, 1000.0, 9.81
 DURATION = 600.0  # s
 
 
-def drain_fixed_film(spacing: float, tension: float) -> tuple[np.ndarray, np.ndarray, float]:
-    """(depth below the top (m), thickness (m)) of the centre column after DURATION, and the
-    relative change of the total volume; explicit steps at 0.8 of the drainage bounds."""
+def drain_fixed_film(spacing: float, tension: float, duration: float = DURATION
+                     ) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """(depth below the top (m), thickness (m)) of the centre column after ``duration`` (s),
+    the relative change of the total volume and the steps taken; explicit steps at 0.8 of the
+    drainage bounds."""
     state = sample.square(SIDE, spacing, H0)
     surface = PointSurface(state, 3 * spacing)
     n = state.count
@@ -39,14 +41,16 @@ def drain_fixed_film(spacing: float, tension: float) -> tuple[np.ndarray, np.nda
     gravity = np.array([0.0, -G, 0.0])
     gamma = np.full(n, tension)
     nb = surface.neighbors
-    t = 0.0
-    while t < DURATION:
+    t, steps = 0.0, 0
+    while t < duration:
         bounds = drainage_bounds(volumes / areas, gamma, gravity, RHO, MU, spacing)
-        dt = min(1.0, 0.8 * min(bounds.values()), DURATION - t)
+        dt = min(1.0, 0.8 * min(bounds.values()), duration - t)
         volumes = volumes + dt * drainage_rate(nb.offsets, nb.indices, surface.pair_weights,
                                                areas, volumes / areas, gamma, state.positions,
                                                gravity, RHO, MU)
         t += dt
+        steps += 1
+        assert volumes.min() > 0.0, (steps, t)
     x, y = state.positions[:, 0], state.positions[:, 1]
     column = np.abs(x) < 1e-9
     top = y.max() + 0.5 * cell  # the top row's cell ends half a spacing above it
@@ -54,16 +58,16 @@ def drain_fixed_film(spacing: float, tension: float) -> tuple[np.ndarray, np.nda
     depth = (top - y[column])[order]
     thickness = (volumes / areas)[column][order]
     drift = abs(volumes.sum() - state.volumes.sum()) / state.volumes.sum()
-    return depth, thickness, drift
+    return depth, thickness, drift, steps
 
 
-def mysels(depth: np.ndarray) -> np.ndarray:
-    return np.minimum(H0, np.sqrt(4 * MU * depth / (RHO * G * DURATION)))
+def mysels(depth: np.ndarray, duration: float = DURATION) -> np.ndarray:
+    return np.minimum(H0, np.sqrt(4 * MU * depth / (RHO * G * duration)))
 
 
 @pytest.mark.slow
 def test_a_vertical_film_thins_as_the_poiseuille_law_says():
-    depth, thickness, drift = drain_fixed_film(2.5e-4, 0.03)
+    depth, thickness, drift, _ = drain_fixed_film(2.5e-4, 0.03)
     front = RHO * G * H0**2 * DURATION / (4 * MU)
     ratio = thickness / mysels(depth)
     band = (depth > 1.5e-3) & (depth < 0.75 * front)  # 6 spacings below the top to the front
@@ -82,7 +86,7 @@ def test_a_vertical_film_thins_as_the_poiseuille_law_says():
 def test_the_thinning_law_converges_at_first_order():
     errors = []
     for spacing in (2.5e-4, 1.25e-4):
-        depth, thickness, _ = drain_fixed_film(spacing, 0.0)
+        depth, thickness, _, _ = drain_fixed_film(spacing, 0.0)
         band = (depth > 1.5e-3) & (depth < 4.5e-3)
         errors.append(float(np.max(np.abs(thickness[band] / mysels(depth[band]) - 1.0))))
     print(f"\nlargest |h / Mysels - 1| over 1.5-4.5 mm: {errors[0]:.4f} at dx = 0.25 mm, "
@@ -90,6 +94,34 @@ def test_the_thinning_law_converges_at_first_order():
           f"band < 0.75)")
     assert errors[1] < 0.75 * errors[0]  # measured 0.62: still short of the asymptotic 0.5
 
+
+
+@pytest.mark.slow
+def test_a_long_drainage_keeps_its_volume_and_pinches_next_to_the_wet_bottom():
+    """The same film for 1200 s, over 10^4 steps (the liquid gathering at the held bottom
+    shortens the capillary bound): the volume is kept to round-off, no volume turns negative,
+    the column's thickness rises monotonically from the thinned top down to 8 mm and follows
+    the thinning law there, and next to the wet bottom the film pinches: the capillary suction
+    of the thick bottom thins a neck beside it below the film above, the marginal pinching of
+    Aradian, Raphael and de Gennes (2001)."""
+    duration = 1200.0
+    depth, thickness, drift, steps = drain_fixed_film(2.5e-4, 0.03, duration)
+    ratio = thickness / mysels(depth, duration)
+    upper = depth < 8e-3
+    band = (depth > 2e-3) & upper
+    rises = np.diff(thickness[upper]) / thickness[upper][1:]
+    above = thickness[upper][-1]
+    neck = thickness[(depth > 8e-3) & (depth < 9.5e-3)].min()
+    print(f"\n{steps} steps to {duration:.0f} s: volume drift {drift:.2e} (band 1e-13); "
+          f"h / Mysels {ratio[band].min():.3f}-{ratio[band].max():.3f} over 2-8 mm (band "
+          f"0.90-1.10); smallest relative rise down to 8 mm {rises.min():.2e} (band >= 0); "
+          f"neck {neck / above:.3f} of the film above it (band < 1); bottom h / h0 "
+          f"{thickness[-1] / H0:.2f}")
+    assert steps >= 10_000
+    assert drift < 1e-13
+    assert rises.min() >= 0.0
+    assert np.all(np.abs(ratio[band] - 1.0) < 0.10)
+    assert neck < above and thickness[-1] > 2 * H0
 
 def test_drainage_in_the_step_moves_liquid_down_and_keeps_the_volume():
     """A vertical 20 um film on its square wire, 40 steps: the drained run's top third loses the
