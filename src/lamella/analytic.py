@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["coupled_shape_modes", "l2_energy", "shape_amplitude", "shape_mode_displacement",
+__all__ = ["coupled_shape_modes", "kernel_smoothed_step", "l2_energy",
+           "rayleigh_taylor_film_rate", "shape_amplitude", "shape_mode_displacement",
            "viscous_shape_mode_rate"]
 
 
@@ -100,3 +101,69 @@ def l2_energy(positions: np.ndarray, velocities: np.ndarray, omega: float) -> fl
     radial = np.sum(velocities * (offset / r[:, None]), axis=1)
     shape, rate = harmonics @ (r - r.mean()) / norms, harmonics @ radial / norms
     return float(np.sum(shape**2 + (rate / omega) ** 2))
+
+
+def rayleigh_taylor_film_rate(thickness, wavenumber: float, gravity: float,
+                              kinematic_viscosity: float = 0.0, half_height: float = 0.01,
+                              nodes: int = 600) -> float:
+    """Growth rate s (1/s) of a thickness interface's Rayleigh-Taylor mode exp(s t + i k x) in a
+    vertical film, heavy (thick) over light (thin): the film as a 2-D incompressible fluid of
+    density per area rho h(z) (PHYSICS.md 3e: the elastic Mach number is small, each parcel keeps
+    its thickness), with the film model's viscous acceleration nu LB(u) (``terms.viscosity``;
+    LB u + 2 grad div u, and div u = 0). With w(z) the vertical velocity's profile and D = d/dz
+    the linear modes satisfy (Chandrasekhar 1961, ch. X, in 2-D)
+
+        s^2 [k^2 m w - D(m D w)] + s nu [D(m (D^2 - k^2) D w) - k^2 m (D^2 - k^2) w]
+            = g k^2 (D m) w,      m = rho h(z),
+
+    solved here by finite differences on ``nodes`` intervals over |z| <= ``half_height`` (m;
+    w = 0 there) as a linearised quadratic eigenproblem; the largest real s is returned. For a
+    sharp step and nu = 0 it is sqrt(A g k), A = (h_up - h_low) / (h_up + h_low); a finite
+    interface width and viscosity lower it. ``thickness``: h(z), a callable of z (m, z up) in
+    m (the density's scale drops out); ``wavenumber`` k 1/m; ``gravity`` g m/s^2 (> 0, along
+    -z); ``kinematic_viscosity`` nu m^2/s."""
+    import scipy.linalg
+
+    z = np.linspace(-half_height, half_height, nodes + 1)
+    dz = z[1] - z[0]
+    m_mid = np.asarray(thickness(0.5 * (z[1:] + z[:-1])), dtype=np.float64)
+    m_node = np.asarray(thickness(z[1:-1]), dtype=np.float64)
+    k2 = wavenumber * wavenumber
+    n = nodes - 1
+    grad = (np.eye(nodes, n, -1) - np.eye(nodes, n)) / dz  # nodes -> midpoints, w = 0 at walls
+    mass = k2 * np.diag(m_node) + grad.T @ np.diag(m_mid) @ grad
+    buoyancy = gravity * k2 * np.diag((m_mid[1:] - m_mid[:-1]) / dz)
+    damping = np.zeros((n, n))
+    if kinematic_viscosity > 0.0:
+        lap_node = -grad.T @ grad - k2 * np.eye(n)
+        lap_mid = -grad @ grad.T - k2 * np.eye(nodes)
+        damping = kinematic_viscosity * (grad.T @ np.diag(m_mid) @ (-lap_mid) @ grad
+                                         + k2 * np.diag(m_node) @ (-lap_node))
+    eye, zero = np.eye(n), np.zeros((n, n))
+    values = scipy.linalg.eigvals(np.block([[zero, eye], [buoyancy, -damping]]),
+                                  np.block([[eye, zero], [zero, mass]]))
+    real = values[np.isfinite(values) & (np.abs(values.imag) < 1e-6 * np.abs(values) + 1e-12)]
+    return float(real.real.max())
+
+
+def kernel_smoothed_step(lower: float, upper: float, support_radius: float,
+                         kind: str = "wendland_c2"):
+    """h(z) of a thickness step from ``lower`` (z < 0) to ``upper`` (z > 0), m, seen through the
+    2-D kernel of support ``support_radius`` r_c (m): lower + (upper - lower) F(z), F the
+    kernel's mass above the line z' = 0 seen from height z (its 1-D marginal integrated),
+    the interface a kernel sum over the particles' thicknesses (the thickness sum V_j W_ij of
+    the paper, 0 to 1 over |z| < r_c). Returns a vectorised callable of z (m)."""
+    from lamella.kernels import KernelKind, evaluate
+
+    code = KernelKind.parse(kind)
+    zeta = np.linspace(-support_radius, support_radius, 801)
+    y = np.linspace(-support_radius, support_radius, 801)
+    r = np.hypot(zeta[:, None], y[None, :])
+    marginal = np.trapezoid(evaluate(code, 2, r, support_radius), y, axis=1)
+    cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (marginal[1:] + marginal[:-1])
+                                                  * np.diff(zeta))])
+    cumulative /= cumulative[-1]
+
+    def profile(z):
+        return lower + (upper - lower) * np.interp(z, zeta, cumulative)
+    return profile

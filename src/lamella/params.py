@@ -89,6 +89,13 @@ class FilmParameters:
         description="XSPH velocity smoothing factor: positions move with "
         "v_i + xsph sum_j (2 V_j / (h_i + h_j)) W_ij (v_j - v_i) (a symmetric pair weight, "
         "momentum-conserving).")
+    shifting: float = parameter(
+        0.0, unit="-", ge=0, le=1, scene="solver.shifting",
+        description="Particle shifting coefficient kappa per step (0: off): after the drift each "
+        "particle moves by -kappa r_c^2 grad C (C the particle concentration; at most 0.05 "
+        "spacings), with its volume, surfactant and momentum remapped conservatively "
+        "(lamella.physics.shifting). A kinematic regulariser without the background pressure's "
+        "shear rigidity.")
     thickness_blend_rate: float = parameter(
         10.0, unit="1/s", ge=0, scene="solver.thickness_blend_rate",
         description="Rate at which the advected thickness relaxes towards the thickness from "

@@ -9,6 +9,8 @@ F_ij = -(dW/dr) / r (1/m^4, ``pairs.gradient_factor``); A_j = V_j / thickness_j 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit, prange
 
@@ -23,7 +25,7 @@ from lamella.backends.numba.pairs import gradient_factor, offset, tangent_offset
 
 __all__ = ["BROOKSHAW", "CORRECTED", "DIFFERENCE", "FIT", "PAPER", "SYMMETRIC", "central_exchange",
            "divergence", "exchange_rate", "gradient", "laplacian", "pair_exchange",
-           "pair_weights", "upwind_exchange"]
+           "pair_weights", "shift_exchange", "upwind_exchange"]
 
 DIFFERENCE, CORRECTED, SYMMETRIC, FIT, BROOKSHAW, PAPER = range(6)
 _SINGULAR = 1e-10  # det(M) below this times trace(M)^2: no renormalisation
@@ -351,4 +353,41 @@ def central_exchange(offsets, indices, positions, weights_ij, areas, weights, li
         out[i, 0] = sx
         out[i, 1] = sy
         out[i, 2] = sz
+    return out
+
+
+@njit(cache=True, parallel=True)
+def shift_exchange(offsets, indices, positions, shifts, areas, values, support_radius, kind):
+    """Conservative upwind remap of per-area fields over particle shifts, (N, m):
+    sum_j q_ij f_up with q_ij = A_i A_j F_ij ((s_i + s_j) . (x_j - x_i)), m^2, f_up = f_j where
+    q_ij > 0 (the pair's mean shift points from i to j: i's area sweeps over j's liquid) and f_i
+    otherwise.
+
+    Divided by A_i it approximates div(f s) (the liquid that crosses a particle's moving
+    boundary when the particles move by s relative to it); first-order upwind. F_ij is the
+    2-D kernel's -(dW/dr)/r at the 3-D distance |x_j - x_i|, so q_ji = -q_ij to the bit and
+    sum_i out_i = 0 to round-off: what i gains j loses. ``shifts`` s (N, 3), m; ``areas`` A,
+    m^2; ``values`` f (N, m) per area (m for a thickness, mol/m^2 for a concentration);
+    ``support_radius`` m; ``kind`` the kernel code. Units: those of f times m^2.
+    """
+    n, m = values.shape
+    out = np.empty((n, m))
+    for i in prange(n):
+        for c in range(m):
+            out[i, c] = 0.0
+        for k in range(offsets[i], offsets[i + 1]):
+            j = indices[k]
+            if j == i:
+                continue
+            ex, ey, ez = offset(positions, j, positions, i)
+            f = gradient_factor(math.sqrt(ex * ex + ey * ey + ez * ez), support_radius, kind)
+            q = areas[i] * areas[j] * f * ((shifts[i, 0] + shifts[j, 0]) * ex
+                                           + (shifts[i, 1] + shifts[j, 1]) * ey
+                                           + (shifts[i, 2] + shifts[j, 2]) * ez)
+            if q > 0.0:
+                for c in range(m):
+                    out[i, c] += q * values[j, c]
+            else:
+                for c in range(m):
+                    out[i, c] += q * values[i, c]
     return out
