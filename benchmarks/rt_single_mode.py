@@ -3,13 +3,18 @@ step of ``rayleigh_taylor_square`` (1 um over 500 nm) displaced by a cos(k (x + 
 k = n pi / L, against the linear theory of ``lamella.analytic.rayleigh_taylor_film_rate``
 (docs/design/dynamics.md, Rayleigh-Taylor). Prints and writes (``--out``, JSON) the record.
 
-The film is not in hydrostatic balance at t = 0 (it settles under gravity and rings), and that
-motion projects on the mode too, so a reference run with a flat step (amplitude 0) advances
-beside the perturbed one, frame for frame, and the mode's signal is the difference of the two:
-the vertical velocity projected on cos(k (x + L/2)) exp(-k |z|). Its log-slope over the last
-two thirds of the run is the growth rate.
+The mode starts as a velocity, not a displacement: a lattice's step can only move by whole rows
+(0.3 mm, k a = 0.2 at lambda = 1 cm, nonlinear within the run), while the velocity field of the
+sharp step's mode, w = V cos(k x') exp(-k |z|), u = V sign(z) sin(k x') exp(-k |z|) with
+x' = x + L/2 (divergence-free, no flow through the side wires), can be as small as linearity
+asks. The film is not in hydrostatic balance at t = 0 (it settles under gravity and rings), and
+that motion projects on the mode too, so a reference run at rest advances beside the perturbed
+one, frame for frame, and the mode's signal is the difference of the two: the vertical
+velocity projected on cos(k x') exp(-k |z|). From rest with a velocity, the linear mode is
+w(t) = W cosh(s t) (plus decaying and oscillating parts that have died out), so s is the best
+fit of log W + log cosh(s t) over the last two thirds of the run.
 
-    python benchmarks/rt_single_mode.py --mode 4 --amplitude 3e-4 --duration 0.06
+    python benchmarks/rt_single_mode.py --mode 4 --velocity 1e-4 --duration 0.06
     python benchmarks/rt_single_mode.py --set solver.background_pressure=0.01 \\
         --set solver.shifting=0   # the regulariser before issue #12 item 7: no growth
 """
@@ -22,9 +27,11 @@ import math
 import time
 
 import numpy as np
+import scipy.optimize
 
 from lamella import Simulation
 from lamella.analytic import kernel_smoothed_step, rayleigh_taylor_film_rate
+from lamella.model import wire_mask
 from lamella.scene import load_scene
 from lamella.scene.builders import build_model, build_state
 
@@ -40,27 +47,39 @@ def velocity_mode(sim: Simulation, k: float) -> float:
     return float(np.sum(weight * sim.state.velocities[:, 2]) / np.sum(np.abs(weight)))
 
 
-def perturbed(overrides: dict, k: float, amplitude: float) -> Simulation:
-    """The preset's film with its step at z = amplitude cos(k (x + L/2)) (m)."""
+def perturbed(overrides: dict, k: float, velocity: float) -> Simulation:
+    """The preset's film (its step at z = 0) moving with the mode's velocity field of
+    amplitude ``velocity`` (m/s; module docstring)."""
     scene = load_scene(PRESET, overrides)
     state = build_state(scene)
-    x, z = state.positions[:, 0], state.positions[:, 2]
-    thin_volume, thin, thick = state.volumes.min(), scene.film.thickness, \
-        scene.film.upper_thickness
-    upper = z > amplitude * np.cos(k * (x + SIDE / 2))
-    state.volumes = np.where(upper, thin_volume * thick / thin, thin_volume)
-    state.thickness = np.where(upper, thick, thin)
+    x, z = state.positions[:, 0] + SIDE / 2, state.positions[:, 2]
+    decay = velocity * np.exp(-k * np.abs(z))
+    state.velocities[:, 0] = np.sign(z) * np.sin(k * x) * decay
+    state.velocities[:, 2] = np.cos(k * x) * decay
+    state.velocities[wire_mask(state)] = 0.0
     return Simulation.from_model(build_model(scene, state), state)
 
 
-def run(mode: int = 4, amplitude: float = 3e-4, duration: float = 0.06,
+def cosh_rate(t: np.ndarray, w: np.ndarray) -> float:
+    """s (1/s) of the least-squares fit log |w| = log W + log cosh(s t)."""
+    log_w = np.log(np.maximum(np.abs(w), 1e-300))
+
+    def residual(s):
+        r = log_w - np.log(np.cosh(s * t))
+        return float(np.sum((r - r.mean()) ** 2))
+    return float(scipy.optimize.minimize_scalar(residual, bounds=(0.0, 1e3),
+                                                method="bounded").x)
+
+
+def run(mode: int = 4, velocity: float = 1e-4, duration: float = 0.06,
         sample_time: float = 1e-3, overrides: dict | None = None) -> dict:
     """The measured and predicted growth rates (1/s) of mode ``mode`` (wavelength 2 L / mode)
-    displaced by ``amplitude`` (m) over ``duration`` (s), sampled every ``sample_time`` (s);
-    ``overrides``: scene keys (``--set``) on top of the preset and a lattice (jitter 0)."""
+    started with the velocity amplitude ``velocity`` (m/s) over ``duration`` (s), sampled every
+    ``sample_time`` (s); ``overrides``: scene keys (``--set``) on top of the preset and a
+    lattice (jitter 0)."""
     overrides = {"geometry.jitter": 0.0, **(overrides or {})}
     k = mode * math.pi / SIDE
-    sims = [perturbed(overrides, k, amplitude), perturbed(overrides, k, 0.0)]
+    sims = [perturbed(overrides, k, velocity), perturbed(overrides, k, 0.0)]
     times, signal = [], []
     start = time.perf_counter()
     while sims[0].time < duration - 1e-12:
@@ -68,9 +87,9 @@ def run(mode: int = 4, amplitude: float = 3e-4, duration: float = 0.06,
             sim.advance(sample_time)
         times.append(sims[0].time)
         signal.append(velocity_mode(sims[0], k) - velocity_mode(sims[1], k))
-    t, w = np.array(times), np.abs(np.array(signal))
+    t, w = np.array(times), np.array(signal)
     late = t > duration / 3
-    rate = float(np.polyfit(t[late], np.log(np.maximum(w[late], 1e-30)), 1)[0])
+    rate = cosh_rate(t[late], w[late])
     scene = load_scene(PRESET, overrides)
     p = sims[0].params
     gravity = float(np.linalg.norm(p.gravity))
@@ -81,7 +100,7 @@ def run(mode: int = 4, amplitude: float = 3e-4, duration: float = 0.06,
         kernel_smoothed_step(lower, upper, sims[0].support_radius, p.kernel.value), k, gravity, nu)
     atwood = (upper - lower) / (upper + lower)
     return {"preset": PRESET, "overrides": overrides, "mode": mode, "wavelength_m": 2 * SIDE / mode,
-            "amplitude_m": amplitude, "duration_s": duration, "particles": sims[0].state.count,
+            "velocity_m_s": velocity, "duration_s": duration, "particles": sims[0].state.count,
             "spacing_m": sims[0].spacing, "support_radius_m": sims[0].support_radius,
             "steps": sims[0].steps, "wall_s": time.perf_counter() - start,
             "growth_rate": rate, "theory_inviscid_sharp": math.sqrt(atwood * gravity * k),
@@ -93,7 +112,7 @@ def run(mode: int = 4, amplitude: float = 3e-4, duration: float = 0.06,
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mode", type=int, default=4)
-    parser.add_argument("--amplitude", type=float, default=3e-4, help="m")
+    parser.add_argument("--velocity", type=float, default=1e-4, help="m/s")
     parser.add_argument("--duration", type=float, default=0.06, help="s")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="a scene override, e.g. solver.background_pressure=0.01")
@@ -103,7 +122,7 @@ def main() -> None:
     for item in args.set:
         key, _, value = item.partition("=")
         overrides[key] = json.loads(value)
-    record = run(args.mode, args.amplitude, args.duration, overrides=overrides)
+    record = run(args.mode, args.velocity, args.duration, overrides=overrides)
     print(json.dumps({k: v for k, v in record.items() if k != "mode_signal_m_s"}))
     if args.out:
         with open(args.out, "w") as handle:
