@@ -47,6 +47,7 @@ if TYPE_CHECKING:
     from lamella.solver import Simulation, SimulationError
     from lamella.state import FilmState, ParticleFlag, SimState
     from lamella.surface import PointSurface
+    from lamella.sweeps import sweep
     from lamella.topology import Rupture, TopologyParameters
 
 __version__ = "0.1.0.dev0"
@@ -65,6 +66,7 @@ _EXPORTS = {
     "with_concentration": "lamella.physics.surfactant",
     "preview": "lamella.render.frames",
     "run": "lamella.runner",
+    "sweep": "lamella.sweeps",
     **dict.fromkeys(("Scene", "SceneError", "load_scene"), "lamella.scene"),
     "Output": "lamella.scene.schema",
     **dict.fromkeys(("Simulation", "SimulationError"), "lamella.solver"),
@@ -106,6 +108,7 @@ __all__ = [
     "preview",
     "run",
     "sample",
+    "sweep",
     "with_concentration",
 ]
 

@@ -15,8 +15,21 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["coupled_shape_modes", "l2_energy", "shape_amplitude", "shape_mode_displacement",
-           "viscous_shape_mode_rate"]
+__all__ = ["coupled_shape_modes", "l2_energy", "laplace_pressure", "shape_amplitude",
+           "shape_mode_displacement", "taylor_culick_speed", "viscous_shape_mode_rate"]
+
+
+def taylor_culick_speed(tension: float, density: float, thickness: float) -> float:
+    """The Taylor-Culick speed sqrt(2 gamma / (rho h_film)) (m/s) at which the rim of a hole in
+    a film of ``thickness`` (m) retracts; ``tension`` gamma per interface in N/m, ``density``
+    rho in kg/m^3."""
+    return float(np.sqrt(2.0 * tension / (density * thickness)))
+
+
+def laplace_pressure(tension: float, radius: float) -> float:
+    """The pressure excess 4 gamma / R (Pa) inside a soap bubble of ``radius`` R (m) with two
+    interfaces of ``tension`` gamma (N/m) each."""
+    return 4.0 * tension / radius
 
 
 def coupled_shape_modes(radius: float, tension: float, elasticity: float, film_mass: float,

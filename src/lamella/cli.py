@@ -257,6 +257,56 @@ def _demo(args: argparse.Namespace) -> int:
     return run(out_dir=Path(args.out))
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    if args.file == "plot":
+        return _sweep_plot(args)
+    from lamella.sweeps import sweep
+
+    if args.folder is not None:
+        raise BadInput(f"lamella sweep {args.file} {args.folder}: one sweep file; the run "
+                       "folder goes in --out (or: lamella sweep plot DIR --x KEY --y SUMMARY)")
+    if args.out is None:
+        raise BadInput("lamella sweep FILE: --out DIR is required (the sweep's folder)")
+    if args.workers is not None and args.workers < 1:
+        raise BadInput(f"--workers {args.workers}: allowed >= 1")
+    if args.threads < 1:
+        raise BadInput(f"--threads {args.threads}: allowed >= 1")
+    try:
+        result = sweep(args.file, args.out, cluster=args.cluster, workers=args.workers,
+                       threads=args.threads, yes=args.yes, retry_failed=args.retry_failed,
+                       quiet=args.quiet)
+    except ValueError as exc:  # SweepError and --cluster errors
+        raise BadInput(str(exc)) from None
+    total = len(result.rows)
+    if result.convergence is not None and not args.quiet:
+        c = result.convergence
+        print(f"lamella sweep: observed order of {c['summary']} against {c['key']}: "
+              f"{c['observed_order']:.3g}", file=sys.stderr)
+    if result.interrupted:
+        print(f"lamella sweep: interrupted; {result.complete}/{total} cases complete; run the "
+              "same command again to continue", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if not args.quiet:
+        print(f"lamella sweep: {result.complete}/{total} cases complete, {result.failed} "
+              f"failed; table {Path(args.out) / 'results.csv'} and results.parquet",
+              file=sys.stderr)
+    return EXIT_FAILURE if result.failed else EXIT_OK
+
+
+def _sweep_plot(args: argparse.Namespace) -> int:
+    from lamella.sweeps.plot import plot_sweep
+
+    if args.folder is None or args.x is None or args.y is None:
+        raise BadInput("lamella sweep plot DIR --x KEY --y SUMMARY: DIR, --x and --y are "
+                       "required")
+    try:
+        paths = plot_sweep(args.folder, args.x, args.y, args.out)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    print(f"lamella: plot {paths[0]} and {paths[1]}")
+    return EXIT_OK
+
+
 QUALITIES = ("default", "paper")  # lamella.scene.load.QUALITIES, without importing the schema
 
 
@@ -338,6 +388,26 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--size", default="800x600", help="screenshot WIDTHxHEIGHT")
     view.add_argument("--quiet", action="store_true", help="print nothing but errors")
     view.set_defaults(handler=_view, silenced=True)
+    sweep = commands.add_parser(
+        "sweep", help="run a sweep file's cases into a folder (or: sweep plot DIR)",
+        description="lamella sweep FILE --out DIR runs every case of the sweep file; run it "
+        "again to resume. lamella sweep plot DIR --x KEY --y SUMMARY plots a result.")
+    sweep.add_argument("file", help="a sweep file (.toml), or 'plot'")
+    sweep.add_argument("folder", nargs="?", help="plot: the sweep folder")
+    sweep.add_argument("--out", help="the sweep folder (plot: the image path without suffix)")
+    sweep.add_argument("--cluster", metavar="ADDRESS",
+                       help="a Dask scheduler, e.g. tcp://host:8786 (default: this machine)")
+    sweep.add_argument("--workers", type=int, help="cases at once (default: one per core)")
+    sweep.add_argument("--threads", type=int, default=1, help="Numba threads per case "
+                       "(default 1)")
+    sweep.add_argument("--yes", action="store_true", help="allow more than "
+                       "lamella.sweeps.MAX_CASES (100) cases")
+    sweep.add_argument("--retry-failed", action="store_true",
+                       help="start failed cases again (default: kept as failed)")
+    sweep.add_argument("--quiet", action="store_true", help="no progress output")
+    sweep.add_argument("--x", help="plot: the varied key on the x axis")
+    sweep.add_argument("--y", help="plot: the summary on the y axis")
+    sweep.set_defaults(handler=_sweep)
     commands.add_parser(
         "accuracy", help="measure every surface operator on a sphere and a plane"
     ).set_defaults(handler=_accuracy)

@@ -14,9 +14,9 @@ from conftest import (
     l2_amplitude,
     soap_bubble,
 )
-from test_flexural_wave import zero_crossings
 
 from lamella.analytic import l2_energy, shape_mode_displacement, viscous_shape_mode_rate
+from lamella.measure import oscillation_frequency, zero_crossings
 from lamella.physics.air import bubble_added_mass
 from lamella.solver import Simulation
 from lamella.terms import Hyperviscosity
@@ -72,9 +72,8 @@ def test_l2_frequency(mode, with_air):
         times.append(sim.time)
         signal.append(l2_amplitude(sim.state.positions)[1])
         sim.step()
-    signal = np.asarray(signal) - np.mean(signal)
-    crossings = zero_crossings(times, signal)
-    measured = np.pi / float(np.mean(np.diff(crossings)))
+    crossings = zero_crossings(times, np.asarray(signal) - np.mean(signal))
+    measured = oscillation_frequency(times, signal)
     print(f"\nl = 2 {'low' if mode == 0 else 'high'} mode, R = {BUBBLE_RADIUS} m, air added mass "
           f"{air:.4g} kg/m^2 (film {FILM_MASS:.1e}): omega = {measured:.1f} rad/s, expected "
           f"{expected:.1f} rad/s ({measured / expected - 1:+.2%}; band 5%), {sim.steps} steps, "

@@ -7,19 +7,12 @@ import pytest
 from conftest import GAMMA0, PARAMS, TENSION, THICKNESS
 
 from lamella import sample
+from lamella.measure import zero_crossings
 from lamella.physics.surfactant import with_concentration
 from lamella.solver import Simulation
 from lamella.state import ParticleFlag
 
 pytestmark = pytest.mark.slow
-
-
-def zero_crossings(times, signal):
-    """Times where the signal changes sign, by linear interpolation."""
-    s = np.asarray(signal)
-    k = np.flatnonzero(np.sign(s[:-1]) * np.sign(s[1:]) < 0)
-    return np.asarray(times)[k] - s[k] * (np.asarray(times)[k + 1] - np.asarray(times)[k]) / (
-        s[k + 1] - s[k])
 
 
 def test_flexural_wave_speed_on_a_square_film():

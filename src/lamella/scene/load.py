@@ -99,16 +99,21 @@ def _apply(raw: dict, key: str, value: Any, source: str) -> None:
     node[parts[-1]] = value
 
 
-def _model_at(loc: tuple) -> type[BaseModel] | None:
-    """The model class of the table at ``loc`` (for did-you-mean)."""
-    model: Any = scene_model()
+def _model_at(loc: tuple, root: type[BaseModel] | None = None) -> type[BaseModel] | None:
+    """The model class of the table at ``loc`` of ``root`` (default: the scene model), for
+    did-you-mean."""
+    model: Any = scene_model() if root is None else root
+    keyed = False  # the next part is a key of a table of tables (dict[str, Model])
     for part in loc:
-        if isinstance(part, int):
+        if isinstance(part, int) or keyed:
+            keyed = False
             continue
         field = model.model_fields.get(part) if isinstance(model, type) else None
         if field is None:
             return None
         annotation = field.annotation
+        keyed = any(getattr(a, "__origin__", None) is dict
+                    for a in (annotation, *getattr(annotation, "__args__", ())))
         candidates = [annotation, *getattr(annotation, "__args__", ())]
         for args in list(candidates):
             candidates.extend(getattr(args, "__args__", ()))
@@ -133,12 +138,14 @@ _TOML_TYPES = {str: "a string", bool: "a boolean", int: "an integer", float: "a 
                list: "an array", dict: "a table"}
 
 
-def _describe(error: dict, source: str) -> str:
+def describe_error(error: dict, source: str, root: type[BaseModel] | None = None) -> str:
+    """One line for one pydantic error of a TOML file ``source`` validated by ``root`` (default:
+    the scene model): the file, the key path, the value and what is allowed."""
     loc = tuple(error["loc"])
     path = ".".join(str(p) for p in loc) or "(top level)"
     kind = error["type"]
     if kind == "extra_forbidden":
-        parent = _model_at(loc[:-1])
+        parent = _model_at(loc[:-1], root)
         names = list(parent.model_fields) if parent else []
         close = difflib.get_close_matches(str(loc[-1]), names, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
@@ -162,7 +169,7 @@ def validate(raw: Mapping, source: str) -> Scene:
     try:
         scene = scene_model().model_validate(raw)
     except ValidationError as exc:
-        lines = [_describe(e, source) for e in exc.errors()]
+        lines = [describe_error(e, source) for e in exc.errors()]
         raise SceneError("\n".join(lines)) from None
     from lamella.scene.builders import scene_problems  # builders imports this module
 
@@ -184,27 +191,35 @@ def load_scene(name_or_path: str | Path, overrides: Mapping[str, Any] | None = N
         raise SceneError(f"{path}: --quality {quality} chooses a preset's variant; allowed "
                          "with a preset name, not a scene file")
     source = str(path)
+    raw = read_toml(path)
+    for key, value in (overrides or {}).items():
+        _apply(raw, key, value, source)
+    return validate(raw, source)
+
+
+def read_toml(path: Path, what: str = "scene") -> dict:
+    """The parsed TOML document of a ``what`` file (a scene, a sweep) of at most
+    ``MAX_SCENE_BYTES``; SceneError naming the file when it cannot be read, is too large, is not
+    UTF-8 text or not TOML."""
+    source = str(path)
     try:
         with path.open("rb") as file:
             data = file.read(MAX_SCENE_BYTES + 1)
     except OSError as exc:
         raise SceneError(f"{source}: cannot be read ({exc.strerror})") from None
     if len(data) > MAX_SCENE_BYTES:
-        raise SceneError(f"{source}: more than {MAX_SCENE_BYTES} bytes, not a scene file; "
-                         "allowed: a TOML scene file (a few kilobytes)")
+        raise SceneError(f"{source}: more than {MAX_SCENE_BYTES} bytes, not a {what} file; "
+                         f"allowed: a TOML {what} file (a few kilobytes)")
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise SceneError(f"{source}: not a text file (byte 0x{data[exc.start]:02x} at offset "
-                         f"{exc.start} is not UTF-8); allowed: a TOML scene file in UTF-8"
+                         f"{exc.start} is not UTF-8); allowed: a TOML {what} file in UTF-8"
                          ) from None
     if "\x00" in text:
         raise SceneError(f"{source}: not a text file (a NUL byte at offset "
-                         f"{data.index(0)}); allowed: a TOML scene file in UTF-8")
+                         f"{data.index(0)}); allowed: a TOML {what} file in UTF-8")
     try:
-        raw = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{source}: not valid TOML: {exc}") from None
-    for key, value in (overrides or {}).items():
-        _apply(raw, key, value, source)
-    return validate(raw, source)
