@@ -3,7 +3,8 @@
 Public API: ``FilmState`` (the particles), ``PointSurface`` (their geometry and surface operators),
 ``lamella.sample`` (oriented point sets on simple surfaces), ``Simulation`` with
 ``FilmParameters`` and ``Boundaries`` (the dynamics), the rims ``CircleRim`` and ``PolygonRim``,
-wire motions, obstacles, and ``KernelKind``.
+wire motions, obstacles, and ``KernelKind``; ``lamella.sweep`` runs a sweep file
+(``lamella.sweeps``).
 
 The names are loaded at their first use (PEP 562), so that ``import lamella`` is fast and loads
 neither USD (``pxr``) nor SciPy, Polyscope or imageio; ``lamella.run`` loads the writers.
