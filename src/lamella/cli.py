@@ -296,6 +296,11 @@ def _sweep(args: argparse.Namespace) -> int:
 def _sweep_plot(args: argparse.Namespace) -> int:
     from lamella.sweeps.plot import plot_sweep
 
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise BadInput("lamella sweep plot needs matplotlib: pip install 'lamella[sweep]'"
+                       ) from None
     if args.folder is None or args.x is None or args.y is None:
         raise BadInput("lamella sweep plot DIR --x KEY --y SUMMARY: DIR, --x and --y are "
                        "required")

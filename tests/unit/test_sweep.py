@@ -115,6 +115,14 @@ seed = {seed}
      ["case 0", "film.thicknes: unknown key; did you mean 'thickness'?"]),
     ('\n[vary.grid]\n"film.thickness" = []\n', RECORD,
      ['vary.grid."film.thickness": [] is an empty array; allowed: at least one value']),
+    ('\n[vary.grid]\n"film.thickness" = 5e-7\n', RECORD,
+     ['vary.grid."film.thickness": 5e-07 is a single value; allowed: an array of values or a '
+      "range table"]),
+    ('\n[vary.grid]\nfilm.thickness = [5e-7]\n', NO_LAW,
+     ['vary.grid."film": {\'thickness\': [5e-07]} is a table without start, stop, num',
+      'a dotted scene key goes in quotes: "film.thickness" = [...]']),
+    ('\n[vary.grid]\n"film.thickness" = { start = 1e-7, stop = 2e-7, num = 0 }\n', RECORD,
+     ['vary.grid."film.thickness": num: Input should be greater than or equal to 1']),
     ('\n[vary.sample]\nmethod = "random"\ncount = 2\n'
      'ranges = { "film.thickness" = { low = 5e-7, high = 5e-7 } }\n', RECORD,
      ["vary.sample.ranges.film.thickness", "an empty range"]),
@@ -141,6 +149,31 @@ def test_bad_sweep_files_are_refused_with_exit_2(tmp_path, capsys, body, record,
     for word in words:
         assert word in message
     assert not (tmp_path / "out").exists()  # refused before anything is written
+
+
+@pytest.mark.parametrize(("scene", "words"), [
+    ("oscillating_bubbl", ["sweep.scene: 'oscillating_bubbl' is neither a scene file nor a "
+                           "preset (did you mean 'oscillating_bubble'?)"]),
+    ("mine.toml", ["sweep.scene: 'mine.toml': no such scene file", "mine.toml); allowed: a "
+                   "preset name or a scene file relative to the sweep file"]),
+])
+def test_a_missing_base_scene_is_refused_once(tmp_path, capsys, scene, words):
+    path = write(tmp_path, TWO_THICKNESSES)
+    path.write_text(path.read_text().replace('"oscillating_bubble"', f'"{scene}"'))
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out")]) == EXIT_BAD_INPUT
+    message = capsys.readouterr().err
+    assert message.count("\n") == 1 and "case 0" not in message
+    for word in words:
+        assert word in message
+
+
+def test_a_scene_file_beside_the_sweep_file_is_the_base(tmp_path):
+    (tmp_path / "scenes").mkdir()
+    scene = tmp_path / "scenes" / "mine.toml"
+    assert main(["scenes", "--export", "oscillating_bubble", str(scene)]) == EXIT_OK
+    path = write(tmp_path, TWO_THICKNESSES)
+    path.write_text(path.read_text().replace('"oscillating_bubble"', '"scenes/mine.toml"'))
+    assert load_sweep(path)[2] == str(scene.resolve())
 
 
 def test_too_many_cases_run_with_yes(tmp_path):
@@ -210,9 +243,9 @@ def test_ctrl_c_stops_cleanly_and_the_same_command_resumes(tmp_path):
     child = subprocess.Popen(command, env=env, start_new_session=True, stderr=subprocess.PIPE,
                              text=True)
     deadline = time.monotonic() + 60
-    case = out / "cases" / "case_0000" / "run.json"
+    runs = [out / "cases" / f"case_{k:04d}" / "run.json" for k in range(2)]
     while time.monotonic() < deadline:  # until both cases have written a few frames
-        if case.exists() and len(json.loads(case.read_text())["frames"]) > 5:
+        if all(r.exists() and len(json.loads(r.read_text())["frames"]) > 5 for r in runs):
             break
         time.sleep(0.1)
     os.killpg(child.pid, signal.SIGINT)  # as Ctrl-C in a terminal: the whole process group
@@ -261,14 +294,15 @@ def test_the_same_sweep_runs_unchanged_on_a_dask_cluster(tmp_path):
         address = cluster.scheduler_address
         assert main(["sweep", str(path), "--out", str(tmp_path / "dask"), "--cluster",
                      address, "--quiet"]) == EXIT_OK
-        worker_pids = set(cluster.scheduler_info["workers"])
+        with distributed.Client(address) as client:
+            worker_pids = set(client.run(os.getpid).values())
     rows = lamella.sweep(path, tmp_path / "dask").rows  # resumes: all complete, nothing to run
     cases = [json.loads((tmp_path / "dask" / r["run_folder"] / "case.json").read_text())
              for r in rows]
     assert [r["status"] for r in rows] == ["complete", "complete"]
-    assert len(worker_pids) == 2
-    assert all(c["worker_pid"] != os.getpid() for c in cases)
-    assert all(c["numba_threads"] == 1 for c in cases)
+    assert len(worker_pids) == 2 and os.getpid() not in worker_pids
+    assert all(c["worker_pid"] in worker_pids for c in cases)  # ran in the cluster's workers
+    assert all(c["numba_threads"] == 1 and c["numba_max_threads"] == 1 for c in cases)
     for mine, theirs in zip(local, rows, strict=True):  # the same cases give the same numbers
         assert theirs["pressure"] == mine["pressure"]
         assert theirs["peak_speed"] == mine["peak_speed"]

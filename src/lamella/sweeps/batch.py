@@ -281,8 +281,9 @@ def _run_cases(todo: list[dict], results: dict, total: int, cluster, workers, th
     failed = sum(r["status"] == "failed" for r in results.values())
     progress = _Progress(total, done, failed, engine.slots, quiet, stream)
     if not quiet:
-        print(f"lamella sweep: {len(todo)} of {total} cases to run on {engine.where}",
-              file=stream, flush=True)
+        resumed = sum(Path(t["folder"], "run.json").is_file() and not t["restart"] for t in todo)
+        print(f"lamella sweep: {len(todo)} of {total} cases to run ({resumed} to resume from "
+              f"their checkpoints) on {engine.where}", file=stream, flush=True)
     queue, running = list(todo), {}
 
     def collect(future) -> None:

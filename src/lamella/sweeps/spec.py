@@ -19,7 +19,14 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
-from lamella.scene.load import QUALITIES, SceneError, describe_error, load_scene, read_toml
+from lamella.scene.load import (
+    QUALITIES,
+    SceneError,
+    describe_error,
+    load_scene,
+    preset_path,
+    read_toml,
+)
 from lamella.scene.schema import Count, Finite, NonNegative, Positive, Table
 from lamella.sweeps.laws import check_expression
 from lamella.sweeps.summaries import check_series
@@ -103,13 +110,10 @@ class Sample(Table):
     ranges: dict[str, SampleRange] = Field(description="Scene key -> its interval.")
 
 
-GridAxis = list[Any] | Range
-
-
 class Vary(Table):
     """[vary]: exactly one of ``grid`` (every combination), ``cases`` (a list) or ``sample``."""
 
-    grid: dict[str, GridAxis] | None = Field(None, description="Scene key (in quotes, e.g. "
+    grid: dict[str, Any] | None = Field(None, description="Scene key (in quotes, e.g. "
                                              "\"film.thickness\") -> an array of values or a "
                                              "range table; every combination is a case.")
     cases: list[dict[str, Any]] | None = Field(None, description="One table of scene keys -> "
@@ -191,9 +195,23 @@ def _problems(spec: SweepFile, keys: list[str]) -> list[str]:
         if not vary.grid:
             out.append("vary.grid: no key; allowed: at least one scene key")
         for key, axis in vary.grid.items():
+            where = f'vary.grid."{key}"'
             if isinstance(axis, list) and not axis:
-                out.append(f'vary.grid."{key}": [] is an empty array; allowed: at least one '
-                           "value")
+                out.append(f"{where}: [] is an empty array; allowed: at least one value")
+            elif isinstance(axis, dict):
+                if not {"start", "stop", "num"} & set(axis):
+                    out.append(f"{where}: {axis!r} is a table without start, stop, num; "
+                               "allowed: an array of values or a range table {start, stop, "
+                               "num, spacing}; a dotted scene key goes in quotes: "
+                               '"film.thickness" = [...]')
+                    continue
+                try:
+                    Range.model_validate(axis)
+                except ValidationError as exc:
+                    out.extend(describe_error(e, where, Range) for e in exc.errors())
+            elif not isinstance(axis, list):
+                out.append(f"{where}: {axis!r} is a single value; allowed: an array of values "
+                           "or a range table {start, stop, num, spacing}")
     if vary.cases is not None:
         if not vary.cases:
             out.append("vary.cases: [] is an empty array; allowed: at least one case")
@@ -250,7 +268,8 @@ def expand_cases(spec: SweepFile) -> list[dict[str, Any]]:
     """The cases of ``spec`` in order: dicts of scene key -> value (overrides of [set])."""
     vary = spec.vary
     if vary.grid is not None:
-        axes = [a.values() if isinstance(a, Range) else list(a) for a in vary.grid.values()]
+        axes = [Range.model_validate(a).values() if isinstance(a, dict) else list(a)
+                for a in vary.grid.values()]
         return [dict(zip(vary.grid, combo, strict=True)) for combo in itertools.product(*axes)]
     if vary.cases is not None:
         return [dict(case) for case in vary.cases]
@@ -300,6 +319,15 @@ def load_sweep(path: str | Path, *, yes: bool = False) -> tuple[SweepFile, list[
         raise SweepError(f"{source}: vary makes {len(cases)} cases, more than {MAX_CASES}; "
                          "pass --yes (yes=True) to run them all, or vary fewer values")
     scene = resolve_scene(spec, path)
+    if spec.sweep.scene.endswith(".toml") and not Path(scene).is_file():
+        raise SweepError(f"{source}: sweep.scene: {spec.sweep.scene!r}: no such scene file "
+                         f"({scene}); allowed: a preset name or a scene file relative to the "
+                         "sweep file")
+    if not Path(scene).is_file():
+        try:
+            preset_path(scene, spec.sweep.quality)
+        except SceneError as exc:
+            raise SweepError(f"{source}: sweep.scene: {exc}") from None
     for k, case in enumerate(cases):  # the checks of `lamella run --set`, before any run
         try:
             load_scene(scene, {**spec.set, **case}, spec.sweep.quality)
