@@ -13,7 +13,12 @@ everything ``lamella.sweep`` does: validating the cases, starting the pool, the 
 imports, the runs, the summaries and the table. Target (issue #18): within 1.3 x the ideal.
 On a machine that other processes load, the single runs' wall times exceed their CPU times;
 the report also gives the ratio to the single runs' wall times over the cores (measured under
-the same load) and the load average before and after the sweep.
+the same load) and the load average before and after the sweep. And the machine's own
+concurrency: the same single runs ``cores`` at a time as independent processes (what
+``xargs -P 2`` would do, each paying its imports), their total wall time and how much slower
+each run is than alone; and the sweep's overhead: its wall time less the sum of its cases'
+wall times (inside the workers) over the cores (the pool's start, the workers' imports, the
+checks of the cases, the table, and the tail of unequal cases).
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -87,6 +93,16 @@ def main() -> None:
         run_child(__file__, 0, str(sweep_file), env={"NUMBA_NUM_THREADS": "1"})
         singles = [run_child(__file__, k, str(sweep_file), env={"NUMBA_NUM_THREADS": "1"})
                    for k in range(args.cases)]
+        # the machine's own concurrency: the same single runs two at a time, as independent
+        # processes (what `xargs -P 2` would do), each timed as above
+        pairs, start = [], time.perf_counter()
+        for k in range(0, args.cases, cores):
+            children = [subprocess.Popen(
+                [sys.executable, __file__, "--one", str(j), str(sweep_file)],
+                stdout=subprocess.PIPE, text=True, env={**os.environ, "NUMBA_NUM_THREADS": "1"})
+                for j in range(k, min(k + cores, args.cases))]
+            pairs += [json.loads(c.communicate()[0].strip().splitlines()[-1]) for c in children]
+        pairs_wall = time.perf_counter() - start
         load_before = os.getloadavg()
         start = time.perf_counter()
         result = lamella.sweep(sweep_file, Path(tmp) / "sweep")
@@ -102,12 +118,18 @@ def main() -> None:
         ratio_to_ideal=wall / ideal, target_ratio=1.3,
         sum_single_wall_s=single_wall, ratio_to_single_walls_over_cores=wall / (
             single_wall / cores),
+        concurrent_runs=pairs, concurrent_runs_wall_s=pairs_wall,
+        concurrent_slowdown=sum(p["wall_s"] for p in pairs) / single_wall,
+        ratio_to_concurrent_runs=wall / pairs_wall,
+        sweep_overhead_s=wall - sum(r["wall_s"] for r in result.rows) / cores,
         case_wall_s_in_sweep=[r["wall_s"] for r in result.rows],
         load_average_before_after=[load_before, load_after])
     print(json.dumps(report, indent=1))
     print(f"sweep of {args.cases} cases: {wall:.1f} s wall; ideal {ideal:.1f} s (sum of single "
-          f"CPU {cpu:.1f} s / {cores} cores): ratio {wall / ideal:.2f} (target 1.3)",
-          file=sys.stderr)
+          f"CPU {cpu:.1f} s / {cores} cores): ratio {wall / ideal:.2f} (target 1.3); the same "
+          f"runs {cores} at a time as separate processes: {pairs_wall:.1f} s (each run "
+          f"{report['concurrent_slowdown']:.2f} x slower than alone), sweep / that "
+          f"{wall / pairs_wall:.2f}", file=sys.stderr)
 
 
 if __name__ == "__main__":
