@@ -339,3 +339,32 @@ def test_the_example_sweep_files_are_valid():
     for example in examples:
         spec, cases, _ = load_sweep(example)
         assert len(cases) >= 3 and spec.record, example
+
+
+def test_measurements_find_a_known_frequency_slope_and_hole():
+    from lamella.measure import hole_radius, oscillation_frequency
+    from lamella.sweeps.summaries import _statistic
+
+    times = np.linspace(0.0, 0.05, 400)  # s
+    omega = 2 * np.pi * 97.0  # rad/s
+    signal = 3e-4 * np.cos(omega * times + 0.3) + 1e-3  # m, with an offset
+    assert oscillation_frequency(times, signal) == pytest.approx(omega, rel=2e-3)
+    assert _statistic("frequency", times, signal) == pytest.approx(97.0, rel=2e-3)
+    assert math.isnan(oscillation_frequency(times[:5], signal[:5]))  # no crossing
+    assert _statistic("slope", times, 4.5 * times + 2.0) == pytest.approx(4.5)
+    ring = np.array([[np.cos(a), np.sin(a), 0.0] for a in np.linspace(0, 6, 7)])
+    centre = np.array([1e-3, 0.0, 0.0])
+    positions = np.vstack([2e-3 * ring, 5e-3 * ring]) + centre
+    assert hole_radius(positions, centre) == pytest.approx(2e-3)
+
+
+@pytest.mark.parametrize("expression", ["__import__('os').getcwd()", "x.real", "open('f')",
+                                        "(lambda: 1)()", "tension"])
+def test_a_law_cannot_run_code_or_use_unknown_names(tmp_path, expression):
+    from lamella.sweeps.laws import check_expression, evaluate
+
+    assert check_expression(expression, {"x"}) is not None
+    with pytest.raises((ValueError, TypeError)):
+        evaluate(expression, {"x": 1.0})
+    assert evaluate("taylor_culick_speed(0.03, 1000.0, x)", {"x": 5e-7}) == pytest.approx(
+        math.sqrt(2 * 0.03 / (1000.0 * 5e-7)))
