@@ -368,3 +368,42 @@ def test_a_law_cannot_run_code_or_use_unknown_names(tmp_path, expression):
         evaluate(expression, {"x": 1.0})
     assert evaluate("taylor_culick_speed(0.03, 1000.0, x)", {"x": 5e-7}) == pytest.approx(
         math.sqrt(2 * 0.03 / (1000.0 * 5e-7)))
+
+
+def test_a_summary_that_cannot_be_computed_is_nan_with_a_note(tmp_path):
+    path = write(tmp_path, '\n[vary.grid]\n"output.vtk" = [false]\n', record="""
+[record.radius]
+series = "frame:mean_radius"
+stat = "last"
+
+[record.frequency]
+series = "max_speed"
+stat = "frequency"
+from_time = 1.0
+
+[record.pressure]
+series = "gas_pressure_excess[0]"
+stat = "last"
+""")
+    row = lamella.sweep(path, tmp_path / "out").rows[0]
+    assert row["status"] == "complete" and row["exit_status"] == 0  # the run itself is fine
+    assert math.isnan(row["radius"]) and math.isnan(row["frequency"])
+    assert math.isfinite(row["pressure"])
+    assert "radius: frame:mean_radius cannot be read" in row["notes"]
+    assert "frequency: frequency of max_speed over 0 frames is not defined" in row["notes"]
+
+
+def test_a_changed_record_is_summarised_again_without_running_again(tmp_path, capsys):
+    path = write(tmp_path, TWO_THICKNESSES, record=NO_LAW)
+    out = tmp_path / "out"
+    first = lamella.sweep(path, out).rows
+    run_json = (out / "cases" / "case_0000" / "run.json").read_bytes()
+    path.write_text(path.read_text() + '\n[record.steps]\nseries = "steps"\nstat = "last"\n')
+    assert main(["sweep", str(path), "--out", str(out)]) == EXIT_OK
+    assert "cases to run" not in capsys.readouterr().err  # nothing ran
+    again = lamella.sweep(path, out).rows
+    assert (out / "cases" / "case_0000" / "run.json").read_bytes() == run_json
+    steps = json.loads(run_json)["frames"][-1]["steps"]
+    assert again[0]["steps"] == steps > 0
+    assert again[0]["pressure"] == first[0]["pressure"]
+    assert again[0]["wall_s"] == first[0]["wall_s"]

@@ -95,7 +95,8 @@ def _statistic(stat: str, times: np.ndarray, values: np.ndarray) -> float:
 def summarize(folder: str | Path, record: dict, summaries: dict) -> tuple[dict, list[str]]:
     """The summaries (name -> number, NaN where one cannot be computed) of the run folder
     ``folder`` whose run record is ``record``, for ``summaries`` (name -> a
-    ``lamella.sweeps.spec.Summary``), and one note per NaN saying why."""
+    ``lamella.sweeps.spec.Summary``), and one note per NaN saying why (a frame measure of a run
+    without frame files, output.vtk = false, is one: the run itself stays complete)."""
     folder = Path(folder)
     frames = sorted(record.get("frames", []), key=lambda f: f["frame"])
     times = np.asarray([f["time"] for f in frames], dtype=float)
@@ -104,9 +105,16 @@ def summarize(folder: str | Path, record: dict, summaries: dict) -> tuple[dict, 
     for name, summary in summaries.items():
         series = summary.series
         if series not in cache:
-            cache[series] = (_frame_measure(folder, record, frames, series[6:])
-                             if series.startswith("frame:") else _diagnostic(frames, series))
+            try:
+                cache[series] = (_frame_measure(folder, record, frames, series[6:])
+                                 if series.startswith("frame:") else _diagnostic(frames, series))
+            except (OSError, ValueError) as exc:  # a frame file missing (output.vtk off), damaged
+                cache[series] = exc
         values = cache[series]
+        if isinstance(values, Exception):
+            out[name] = math.nan
+            notes.append(f"{name}: {series} cannot be read: {values}")
+            continue
         keep = np.isfinite(values) & (times >= summary.from_time)
         if summary.to_time is not None:
             keep &= times <= summary.to_time
