@@ -3,7 +3,8 @@
 Public API: ``FilmState`` (the particles), ``PointSurface`` (their geometry and surface operators),
 ``lamella.sample`` (oriented point sets on simple surfaces), ``Simulation`` with
 ``FilmParameters`` and ``Boundaries`` (the dynamics), the rims ``CircleRim`` and ``PolygonRim``,
-wire motions, obstacles, and ``KernelKind``.
+wire motions, obstacles, and ``KernelKind``; ``lamella.sweep`` runs a sweep file
+(``lamella.sweeps``).
 
 The names are loaded at their first use (PEP 562), so that ``import lamella`` is fast and loads
 neither USD (``pxr``) nor SciPy, Polyscope or imageio; ``lamella.run`` loads the writers.
@@ -47,6 +48,7 @@ if TYPE_CHECKING:
     from lamella.solver import Simulation, SimulationError
     from lamella.state import FilmState, ParticleFlag, SimState
     from lamella.surface import PointSurface
+    from lamella.sweeps import sweep
     from lamella.topology import Rupture, TopologyParameters
 
 __version__ = "0.1.0.dev0"
@@ -65,6 +67,7 @@ _EXPORTS = {
     "with_concentration": "lamella.physics.surfactant",
     "preview": "lamella.render.frames",
     "run": "lamella.runner",
+    "sweep": "lamella.sweeps",
     **dict.fromkeys(("Scene", "SceneError", "load_scene"), "lamella.scene"),
     "Output": "lamella.scene.schema",
     **dict.fromkeys(("Simulation", "SimulationError"), "lamella.solver"),
@@ -106,6 +109,7 @@ __all__ = [
     "preview",
     "run",
     "sample",
+    "sweep",
     "with_concentration",
 ]
 
