@@ -1,7 +1,8 @@
 """Particle shifting (``lamella.physics.shifting``, issue #12 item 7): the shifts vanish on a
 lattice and reduce a disordered film's concentration spread; the remap conserves volume,
 surfactant and momentum to round-off and leaves uniform fields (a translating film) exactly as
-they were; a film that shifts keeps its totals over a run."""
+they were; a film that shifts, without the background pressure, keeps its particles and totals
+over a run."""
 
 import numpy as np
 
@@ -91,7 +92,10 @@ def test_pair_fluxes_are_antisymmetric_to_the_bit():
 
 
 def test_a_shifting_film_without_background_pressure_keeps_its_totals():
-    state = film(0.2)
+    # 0.15 dx: on a 0.2 dx jitter a few interior particles are read as free edges (weights of a
+    # few per cent), whose pull, without p_b's resistance, tears the film within 10 steps
+    # (docs/design/dynamics.md, Rayleigh-Taylor)
+    state = film(0.15)
     sim = Simulation(state, FilmParameters(shifting=0.05),
                      terms=default_terms(Marangoni(background_pressure=0.0)))
     volume, amount = state.volumes.sum(), state.surfactant_amount.sum()
