@@ -12,7 +12,10 @@ that motion projects on the mode too, so a reference run at rest advances beside
 one, frame for frame, and the mode's signal is the difference of the two: the vertical
 velocity projected on cos(k x') exp(-k |z|). From rest with a velocity, the linear mode is
 w(t) = W cosh(s t) (plus decaying and oscillating parts that have died out), so s is the best
-fit of log W + log cosh(s t) over the last two thirds of the run.
+fit of log W + log cosh(s t) over the last two thirds of the run; the record also says how
+well it fits (the RMS of the log-residual) and how often the signal changed sign (a growing
+mode never does: with the regulariser before, the two runs part chaotically, the signal is
+noise of +-1e-3 m/s with 7 sign changes, and its fit means nothing).
 
     python benchmarks/rt_single_mode.py --mode 4 --velocity 1e-4 --duration 0.06
     python benchmarks/rt_single_mode.py --set solver.background_pressure=0.01 \\
@@ -60,15 +63,16 @@ def perturbed(overrides: dict, k: float, velocity: float) -> Simulation:
     return Simulation.from_model(build_model(scene, state), state)
 
 
-def cosh_rate(t: np.ndarray, w: np.ndarray) -> float:
-    """s (1/s) of the least-squares fit log |w| = log W + log cosh(s t)."""
+def cosh_fit(t: np.ndarray, w: np.ndarray) -> tuple[float, float]:
+    """(s 1/s, the RMS of its residual) of the least-squares fit log |w| = log W +
+    log cosh(s t)."""
     log_w = np.log(np.maximum(np.abs(w), 1e-300))
 
     def residual(s):
         r = log_w - np.log(np.cosh(s * t))
         return float(np.sum((r - r.mean()) ** 2))
-    return float(scipy.optimize.minimize_scalar(residual, bounds=(0.0, 1e3),
-                                                method="bounded").x)
+    s = float(scipy.optimize.minimize_scalar(residual, bounds=(0.0, 1e3), method="bounded").x)
+    return s, float(np.sqrt(residual(s) / t.size))
 
 
 def run(mode: int = 4, velocity: float = 1e-4, duration: float = 0.06,
@@ -89,7 +93,8 @@ def run(mode: int = 4, velocity: float = 1e-4, duration: float = 0.06,
         signal.append(velocity_mode(sims[0], k) - velocity_mode(sims[1], k))
     t, w = np.array(times), np.array(signal)
     late = t > duration / 3
-    rate = cosh_rate(t[late], w[late])
+    rate, rms = cosh_fit(t[late], w[late])
+    sign_changes = int(np.count_nonzero(np.diff(np.sign(w)) != 0))
     scene = load_scene(PRESET, overrides)
     p = sims[0].params
     gravity = float(np.linalg.norm(p.gravity))
@@ -103,7 +108,8 @@ def run(mode: int = 4, velocity: float = 1e-4, duration: float = 0.06,
             "velocity_m_s": velocity, "duration_s": duration, "particles": sims[0].state.count,
             "spacing_m": sims[0].spacing, "support_radius_m": sims[0].support_radius,
             "steps": sims[0].steps, "wall_s": time.perf_counter() - start,
-            "growth_rate": rate, "theory_inviscid_sharp": math.sqrt(atwood * gravity * k),
+            "growth_rate": rate, "fit_rms_log": rms, "sign_changes": sign_changes,
+            "theory_inviscid_sharp": math.sqrt(atwood * gravity * k),
             "theory_viscous_sharp": sharp, "theory_viscous_kernel_width": smoothed,
             "ratio_to_viscous_sharp": rate / sharp,
             "mode_signal_m_s": [float(v) for v in signal]}

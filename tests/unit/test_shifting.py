@@ -109,3 +109,33 @@ def test_a_shifting_film_without_background_pressure_keeps_its_totals():
     assert abs(sim.state.volumes.sum() / volume - 1) < 1e-13
     assert abs(sim.state.surfactant_amount.sum() / amount - 1) < 1e-13
     assert sim.state.count == state.count
+
+
+def test_mean_pressure_reference_changes_only_the_constant():
+    """``pressure_reference = 'mean'``: the pair pressure's area-weighted mean is p_b, and on a
+    lattice (where the pair form of a constant pushes nothing inside) the Marangoni force is
+    that of the largest-tension reference."""
+    from lamella.terms.marangoni import PressureReference
+
+    state = film(0.0)
+    x = state.positions[:, 0] / SIDE
+    state.surfactant_amount = state.surfactant_amount * (1.0 + 0.05 * x)  # a tension gradient
+    forces, levels = {}, {}
+    for reference in PressureReference:
+        term = Marangoni(background_pressure=0.0, pressure_reference=reference)
+        sim = Simulation(state, terms=default_terms(term))
+        ws = sim.workspace
+        forces[reference] = term.acceleration(sim.model, sim.sim_state, ws)
+        gamma = ws.surface_tension
+        ref = (np.sum(ws.areas * gamma) / ws.areas.sum() if reference is PressureReference.MEAN
+               else gamma.max())
+        levels[reference] = float(np.sum(ws.areas * 2.0 * (ref - gamma)) / ws.areas.sum())
+    inside = np.abs(state.positions).max(axis=1) < 0.3 * SIDE  # far from the frame
+    a, b = forces[PressureReference.LARGEST][inside], forces[PressureReference.MEAN][inside]
+    difference = np.abs(a - b).max() / np.abs(a).max()
+    print(f"\nmean pressure: largest reference {levels[PressureReference.LARGEST]:.3g} N/m, "
+          f"mean reference {levels[PressureReference.MEAN]:.2g} N/m; force difference inside "
+          f"{difference:.1e} of the force")
+    assert abs(levels[PressureReference.MEAN]) < 1e-15
+    assert levels[PressureReference.LARGEST] > 1e-4
+    assert difference < 1e-3

@@ -7,10 +7,11 @@ The tangential acceleration 2 grad_s(gamma) / (rho h), discretised in one of two
   P = 2 (gamma_max - gamma) + p_b, a = -grad_s(P) / (rho h) (``physics.marangoni``). The
   reference is the film's LARGEST tension gamma_max of the step, not gamma0: P >= p_b then, with a
   mean close to p_b (the discrete form's spurious stiffness grows with the mean of P); a
-  constant reference has no gradient, so the force is the same. The rims' mirror ghosts take
-  part as sources. At free edges (``topology.edges``) the pair form's outward push of P is
-  cancelled and the edge's tension 2 gamma per edge length acts instead, with the rim's shock
-  viscosity.
+  constant reference has no gradient, so the force is the same. With ``pressure_reference``
+  'mean' it is the area-weighted mean tension (P of both signs; ``PressureReference``). The
+  rims' mirror ghosts take part as sources. At free edges (``topology.edges``) the pair form's
+  outward push of P is cancelled and the edge's tension 2 gamma per edge length acts instead,
+  with the rim's shock viscosity.
 - corrected: 2 grad(gamma) / (rho h) with the corrected gradient (exact at rest, unstable on
   disordered flat films, docs/design/dynamics.md).
 
@@ -37,7 +38,7 @@ from lamella.topology.edges import (
     shock_viscosity_acceleration,
 )
 
-__all__ = ["Marangoni", "MarangoniForm"]
+__all__ = ["Marangoni", "MarangoniForm", "PressureReference"]
 
 
 class MarangoniForm(enum.Enum):
@@ -46,6 +47,18 @@ class MarangoniForm(enum.Enum):
     SYMMETRIC = "symmetric"  # pair form of 2 (gamma_max - gamma) + p_b: conservative, regular
     CORRECTED = "corrected"  # 2 grad(gamma) / (rho h), corrected gradient: exact at rest, but
     # unstable on disordered flat films (docs/design/dynamics.md)
+
+
+class PressureReference(enum.Enum):
+    """The constant tension gamma_ref of the pair form's 2-D pressure 2 (gamma_ref - gamma) + p_b.
+    A constant has no gradient, but the pair form of a uniform pressure P resists the shear of
+    the particle arrangement, with a rigidity that grows with P: the slow buoyant flow of a
+    Rayleigh-Taylor film ran at 0.81 of its rate with the largest tension as reference (P about
+    1e-4 N/m at the step, hydrostatically) and 0.99 with the mean (docs/design/dynamics.md)."""
+
+    LARGEST = "largest"  # gamma_max of the step: P >= p_b everywhere (no tensile instability)
+    MEAN = "mean"  # the area-weighted mean tension: P of both signs, mean p_b; needs
+    # another regulariser than p_b (solver.shifting)
 
 
 @dataclass(frozen=True)
@@ -64,9 +77,17 @@ class Marangoni(Term):
         0.01, unit="N/m", ge=0, scene="solver.background_pressure",
         description="p_b: a constant 2-D pressure added to the tangential pair force; its "
         "gradient is zero, it only keeps the particles regular.")
+    pressure_reference: PressureReference | str = parameter(
+        PressureReference.LARGEST, unit="", scene="solver.pressure_reference",
+        description="gamma_ref of the pair form's pressure 2 (gamma_ref - gamma) + p_b: "
+        "'largest' (the film's largest tension: the pressure is >= p_b) or 'mean' (the "
+        "area-weighted mean tension: the pressure's mean is p_b, so the pair form's spurious "
+        "shear rigidity is least; for films kept regular by solver.shifting).")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "form", parse_enum(MarangoniForm, self.form, "marangoni_form"))
+        object.__setattr__(self, "pressure_reference", parse_enum(
+            PressureReference, self.pressure_reference, "pressure_reference"))
         super().__post_init__()
 
     def acceleration(self, model, state, ws):
@@ -76,7 +97,11 @@ class Marangoni(Term):
             return (2.0 / rho_h)[:, None] * surface.gradient(ws.surface_tension)
         thickness, kind = ws.thickness, p.kernel.code
         tension = ws.surface_tension
-        pressure = 2.0 * (tension.max() - tension) + self.background_pressure
+        if self.pressure_reference is PressureReference.MEAN:
+            reference = float(np.sum(ws.areas * tension) / np.sum(ws.areas))
+        else:
+            reference = float(tension.max())
+        pressure = 2.0 * (reference - tension) + self.background_pressure
         acc = surface.source_sum(pair_pressure_acceleration, (thickness, pressure, film.volumes),
                                  film.positions, surface.tangent1, surface.tangent2,
                                  film.volumes, thickness, pressure, p.density,
