@@ -14,7 +14,8 @@ positions to t + dt), in ``Simulation._step``:
 3. integrate: kick v += (dt_last + dt) / 2 a, the regulariser (filter terms), wires'
    prescribed motion, obstacle contact, drift x += dt v (or the XSPH-smoothed velocity)
    (``stages.integrate``);
-4. transport: surfactant diffusion, the advected thickness (``stages.transport``);
+4. transport: surfactant diffusion, the advected thickness, particle shifting, drainage
+   (``stages.transport``);
 5. geometry: the workspace of the new film (``stages.geometry``), and the advected thickness
    scaled to the particles' liquid volume with the new areas;
 6. topology: droplets, ruptures, transitions, resampling (``stages.topology``).

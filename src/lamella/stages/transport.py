@@ -1,5 +1,7 @@
-"""Transport stage: surfactant diffusion (the conservative pair flux of ``physics.surfactant``)
-and the advected thickness (``physics.thickness``), giving the film at t + dt."""
+"""Transport stage: surfactant diffusion (the conservative pair flux of ``physics.surfactant``),
+the advected thickness (``physics.thickness``), the particle shifts with their remap of volume,
+surfactant and momentum (``physics.shifting``, computed on the step's starting geometry and
+added to the drifted positions) and drainage (``physics.drainage``), giving the film at t + dt."""
 
 from __future__ import annotations
 
@@ -42,6 +44,10 @@ def transport(model: Model, state: SimState, ws: Workspace, positions: np.ndarra
         new_volumes, amounts, shifted = remap(surface, film.positions, shifts, ws.areas,
                                               ws.thickness, ws.concentration, volumes, amounts,
                                               velocities, p.kernel.code)
+        if not new_volumes.min() > 0.0:
+            i = int(np.argmin(new_volumes))
+            raise SimulationError(step, "volume", i, f"is {new_volumes[i]:.4g} m^3 after the "
+                                  "shifts' remap; allowed: > 0")
         shifted[ws.wire] = velocities[ws.wire]
         positions = positions + shifts
         velocities = shifted
