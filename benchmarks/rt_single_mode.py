@@ -79,9 +79,9 @@ def run(mode: int = 4, velocity: float = 1e-4, duration: float = 0.06,
         sample_time: float = 1e-3, overrides: dict | None = None) -> dict:
     """The measured and predicted growth rates (1/s) of mode ``mode`` (wavelength 2 L / mode)
     started with the velocity amplitude ``velocity`` (m/s) over ``duration`` (s), sampled every
-    ``sample_time`` (s); ``overrides``: scene keys (``--set``) on top of the preset and a
-    lattice (jitter 0)."""
-    overrides = {"geometry.jitter": 0.0, **(overrides or {})}
+    ``sample_time`` (s); ``overrides``: scene keys (``--set``) on top of the preset on a
+    lattice (jitter 0) without its thickness noise (which seeds every mode)."""
+    overrides = {"geometry.jitter": 0.0, "film.thickness_noise": None, **(overrides or {})}
     k = mode * math.pi / SIDE
     sims = [perturbed(overrides, k, velocity), perturbed(overrides, k, 0.0)]
     times, signal = [], []
