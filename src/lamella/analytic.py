@@ -172,7 +172,8 @@ def kernel_smoothed_step(lower: float, upper: float, support_radius: float,
     zeta = np.linspace(-support_radius, support_radius, 801)
     y = np.linspace(-support_radius, support_radius, 801)
     r = np.hypot(zeta[:, None], y[None, :])
-    marginal = np.trapezoid(evaluate(code, 2, r, support_radius), y, axis=1)
+    values = evaluate(code, 2, r, support_radius)
+    marginal = np.sum(0.5 * (values[:, 1:] + values[:, :-1]) * np.diff(y), axis=1)
     cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (marginal[1:] + marginal[:-1])
                                                   * np.diff(zeta))])
     cumulative /= cumulative[-1]
