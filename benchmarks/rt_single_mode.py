@@ -50,10 +50,9 @@ def velocity_mode(sim: Simulation, k: float) -> float:
     return float(np.sum(weight * sim.state.velocities[:, 2]) / np.sum(np.abs(weight)))
 
 
-def perturbed(overrides: dict, k: float, velocity: float) -> Simulation:
-    """The preset's film (its step at z = 0) moving with the mode's velocity field of
-    amplitude ``velocity`` (m/s; module docstring)."""
-    scene = load_scene(PRESET, overrides)
+def perturbed(scene, k: float, velocity: float) -> Simulation:
+    """The film of ``scene`` (the preset: its step at z = 0) moving with the mode's velocity
+    field of amplitude ``velocity`` (m/s; module docstring)."""
     state = build_state(scene)
     x, z = state.positions[:, 0] + SIDE / 2, state.positions[:, 2]
     decay = velocity * np.exp(-k * np.abs(z))
@@ -83,7 +82,8 @@ def run(mode: int = 4, velocity: float = 1e-4, duration: float = 0.06,
     lattice (jitter 0) without its thickness noise (which seeds every mode)."""
     overrides = {"geometry.jitter": 0.0, "film.thickness_noise": None, **(overrides or {})}
     k = mode * math.pi / SIDE
-    sims = [perturbed(overrides, k, velocity), perturbed(overrides, k, 0.0)]
+    scene = load_scene(PRESET, overrides)
+    sims = [perturbed(scene, k, velocity), perturbed(scene, k, 0.0)]
     times, signal = [], []
     start = time.perf_counter()
     while sims[0].time < duration - 1e-12:
@@ -95,7 +95,6 @@ def run(mode: int = 4, velocity: float = 1e-4, duration: float = 0.06,
     late = t > duration / 3
     rate, rms = cosh_fit(t[late], w[late])
     sign_changes = int(np.count_nonzero(np.diff(np.sign(w)) != 0))
-    scene = load_scene(PRESET, overrides)
     p = sims[0].params
     gravity = float(np.linalg.norm(p.gravity))
     nu = p.viscosity / p.density

@@ -166,16 +166,14 @@ def kernel_smoothed_step(lower: float, upper: float, support_radius: float,
     kernel's mass above the line z' = 0 seen from height z (its 1-D marginal integrated),
     the interface a kernel sum over the particles' thicknesses (the thickness sum V_j W_ij of
     the paper, 0 to 1 over |z| < r_c). Returns a vectorised callable of z (m)."""
-    from lamella.kernels import KernelKind, evaluate
+    from scipy.integrate import cumulative_trapezoid, trapezoid
 
-    code = KernelKind.parse(kind)
+    from lamella.kernels import evaluate
+
     zeta = np.linspace(-support_radius, support_radius, 801)
-    y = np.linspace(-support_radius, support_radius, 801)
-    r = np.hypot(zeta[:, None], y[None, :])
-    values = evaluate(code, 2, r, support_radius)
-    marginal = np.sum(0.5 * (values[:, 1:] + values[:, :-1]) * np.diff(y), axis=1)
-    cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (marginal[1:] + marginal[:-1])
-                                                  * np.diff(zeta))])
+    r = np.hypot(zeta[:, None], zeta[None, :])
+    marginal = trapezoid(evaluate(kind, 2, r, support_radius), zeta, axis=1)
+    cumulative = cumulative_trapezoid(marginal, zeta, initial=0.0)
     cumulative /= cumulative[-1]
 
     def profile(z):

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from lamella.backends.numba.fields import row_lengths
 from lamella.backends.numba.marangoni import pair_pressure_acceleration
 from lamella.backends.numba.operators import shift_exchange
 from lamella.topology.edges import dilated
@@ -54,7 +55,7 @@ def shift_displacements(surface, film, thickness: np.ndarray, edge_weight: np.nd
     # unit_i = -(1 / V_i) sum_j (A_i^2 + A_j^2) grad W_ij at rho = 1, P = 1: times h_i / 2 it
     # is -sum_j ((A_i^2 + A_j^2) / (2 A_i)) grad W_ij (1/m)
     shifts = (coefficient * surface.support_radius**2 * 0.5) * thickness[:, None] * unit
-    length = np.sqrt(np.einsum("ij,ij->i", shifts, shifts))
+    length = row_lengths(shifts)
     cap = MAX_SHIFT * spacing
     over = length > cap
     shifts[over] *= (cap / length[over])[:, None]

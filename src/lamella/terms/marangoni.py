@@ -54,7 +54,7 @@ class PressureReference(enum.Enum):
     A constant has no gradient, but the pair form of a uniform pressure P resists the shear of
     the particle arrangement, with a rigidity that grows with P: the slow buoyant flow of a
     Rayleigh-Taylor film ran at 0.81 of its rate with the largest tension as reference (P about
-    1e-4 N/m at the step, hydrostatically) and 0.99 with the mean (docs/design/dynamics.md)."""
+    1e-4 N/m at the step, hydrostatically) and 0.97 with the mean (docs/design/dynamics.md)."""
 
     LARGEST = "largest"  # gamma_max of the step: P >= p_b everywhere (no tensile instability)
     MEAN = "mean"  # the area-weighted mean tension: P of both signs, mean p_b; needs
